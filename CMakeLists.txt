@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(cavern VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Scenario testbed for safety filters on exploring aerial robots")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# Hidden symbols by default: plugins export only their entry symbol.
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CAVERN_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+option(CAVERN_BUILD_TESTS "Build the GoogleTest suites and benchmarks" ON)
+set(CAVERN_SANITIZE "" CACHE STRING "Sanitizers: '', 'address,undefined' or 'thread'")
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(CavernOptions)
+include(CavernDeps)
+include(CavernPlugin)
+include(GNUInstallDirs)
+
+set(CAVERN_PLUGIN_DIR ${CMAKE_BINARY_DIR}/plugins)
+set(CAVERN_INSTALL_PLUGIN_DIR ${CMAKE_INSTALL_LIBDIR}/cavern/plugins)
+
+add_subdirectory(engine)
+
+# Every plugin folder plugins/<kind>/<name>/ with a CMakeLists.txt is one plugin.
+file(GLOB _plugin_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plugins/*/*/CMakeLists.txt)
+list(SORT _plugin_lists)
+foreach(_l IN LISTS _plugin_lists)
+  get_filename_component(_d ${_l} DIRECTORY)
+  add_subdirectory(${_d})
+endforeach()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/CMakeLists.txt)
+  add_subdirectory(viewer)
+endif()
+
+if(CAVERN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+include(CavernInstall)

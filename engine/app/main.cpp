@@ -1,0 +1,6 @@
+#include <iostream>
+
+int main() {
+  std::cout << "cavern\n";
+  return 0;
+}

@@ -1,0 +1,341 @@
+// The C++ side of the cavern plugin SDK.
+//
+// Write a plugin as an ordinary class; one registration macro turns it into the C ABI of
+// plugin_abi.h, catching every exception at the boundary and turning it into an error
+// string. A plugin class has
+//
+//   using Params = MyParams;                            // plain struct with defaults
+//   static const cavern::ParamTable<Params>& param_table();
+//   MyPlugin(const Params& p, const cavern_host* host); // may throw; host is NULL for
+//                                                      // vehicles and backups
+//
+// and, by kind:
+//   vehicle: cavern_vehicle_info info() const;
+//            void dynamics(const double* x, const double* u, const double* d, double* xdot) const;
+//            void dynamics_interval(const cavern::IntervalRaw* x, const double* u,
+//                                   const cavern::IntervalRaw* d, cavern::IntervalRaw* xdot) const;
+//            void controller(const double* x, const double* v_des, double* u) const;
+//            void hover_state(const double* position, double yaw, double* x) const;
+//            cavern_kinematics kinematics(const double* x) const;
+//            cavern_kinematics_interval kinematics_interval(const cavern::IntervalRaw* x) const;
+//            optional: void normalize(double* x) const;
+//   backup:  void velocity(const cavern_kinematics& k, double* v_b) const;
+//            double backup_set(const cavern_kinematics& k) const;
+//            double backup_set_lower(const cavern_kinematics_interval& k) const;
+//   filter:  void filter(const cavern_filter_input& in, cavern_filter_output& out);
+//   planner: void plan(const cavern_planner_input& in, cavern_planner_output& out);
+//            optional: void known(const double* pts, size_t n, uint8_t* out);
+//                      void save_map(const std::string& path);
+//                      std::string diagnostics();
+//
+// then, in exactly one source file of the library:
+//   CAVERN_REGISTER_PLUGIN(CAVERN_KIND_VEHICLE, MyPlugin, "my_vehicle", "1.0.0", "one line");
+#ifndef CAVERN_SDK_HPP
+#define CAVERN_SDK_HPP
+
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "cavern/interval.hpp"
+#include "cavern/params.hpp"
+#include "cavern/plugin_abi.h"
+
+namespace cavern {
+
+// Thrown by the SDK's reference wrappers when a call into another plugin fails.
+class PluginCallError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Convenience wrapper over a vehicle handed to a plugin (e.g. the filter's prediction model).
+class VehicleRef {
+ public:
+  VehicleRef() = default;
+  explicit VehicleRef(cavern_vehicle_ref r) : r_(r) {
+    if (!r_.vt || !r_.self) throw PluginCallError("vehicle reference is empty");
+    check(r_.vt->info(r_.self, &info_), "info");
+  }
+  const cavern_vehicle_info& info() const { return info_; }
+  size_t n() const { return info_.state_dim; }
+  size_t m() const { return info_.input_dim; }
+  void dynamics(const double* x, const double* u, const double* d, double* xdot) const {
+    check(r_.vt->dynamics(r_.self, x, u, d, xdot), "dynamics");
+  }
+  void dynamics_interval(const cavern_interval* x, const double* u, const cavern_interval* d,
+                         cavern_interval* xdot) const {
+    check(r_.vt->dynamics_interval(r_.self, x, u, d, xdot), "dynamics_interval");
+  }
+  void controller(const double* x, const double* v_des, double* u) const {
+    check(r_.vt->controller(r_.self, x, v_des, u), "controller");
+  }
+  void hover_state(const double* p, double yaw, double* x) const {
+    check(r_.vt->hover_state(r_.self, p, yaw, x), "hover_state");
+  }
+  cavern_kinematics kinematics(const double* x) const {
+    cavern_kinematics k{};
+    check(r_.vt->kinematics(r_.self, x, &k), "kinematics");
+    return k;
+  }
+  cavern_kinematics_interval kinematics_interval(const cavern_interval* x) const {
+    cavern_kinematics_interval k{};
+    check(r_.vt->kinematics_interval(r_.self, x, &k), "kinematics_interval");
+    return k;
+  }
+  void normalize(double* x) const {
+    if (r_.vt->normalize) check(r_.vt->normalize(r_.self, x), "normalize");
+  }
+  const cavern_vehicle_ref& raw() const { return r_; }
+
+ private:
+  void check(int rc, const char* what) const {
+    if (rc != 0) {
+      const char* e = r_.vt->last_error ? r_.vt->last_error(r_.self) : nullptr;
+      throw PluginCallError(std::string("vehicle ") + what + " failed: " + (e ? e : "no reason"));
+    }
+  }
+  cavern_vehicle_ref r_{};
+  cavern_vehicle_info info_{};
+};
+
+class BackupRef {
+ public:
+  BackupRef() = default;
+  explicit BackupRef(cavern_backup_ref r) : r_(r) {
+    if (!r_.vt || !r_.self) throw PluginCallError("backup reference is empty");
+  }
+  void velocity(const cavern_kinematics& k, double* v_b) const {
+    check(r_.vt->velocity(r_.self, &k, v_b), "velocity");
+  }
+  double backup_set(const cavern_kinematics& k) const {
+    double h = 0;
+    check(r_.vt->backup_set(r_.self, &k, &h), "backup_set");
+    return h;
+  }
+  // Lower bound of h_b over a box; falls back to -inf (never in S_b) when not provided.
+  double backup_set_lower(const cavern_kinematics_interval& k) const {
+    if (!r_.vt->backup_set_interval) return -INFINITY;
+    double h = 0;
+    check(r_.vt->backup_set_interval(r_.self, &k, &h), "backup_set_interval");
+    return h;
+  }
+
+ private:
+  void check(int rc, const char* what) const {
+    if (rc != 0) {
+      const char* e = r_.vt->last_error ? r_.vt->last_error(r_.self) : nullptr;
+      throw PluginCallError(std::string("backup ") + what + " failed: " + (e ? e : "no reason"));
+    }
+  }
+  cavern_backup_ref r_{};
+};
+
+namespace sdk {
+
+inline void write_error(char* err, size_t len, const std::string& msg) {
+  if (!err || len == 0) return;
+  size_t n = std::min(len - 1, msg.size());
+  std::memcpy(err, msg.data(), n);
+  err[n] = '\0';
+}
+
+template <class C>
+struct Instance {
+  std::unique_ptr<C> obj;
+  std::string error;
+};
+
+// Runs f and turns any exception into a non-zero return with the instance's error set.
+template <class C, class F>
+int guarded(void* self, F&& f) {
+  auto* inst = static_cast<Instance<C>*>(self);
+  try {
+    f(*inst->obj);
+    return 0;
+  } catch (const std::exception& e) {
+    inst->error = e.what();
+  } catch (...) {
+    inst->error = "unknown exception";
+  }
+  return 1;
+}
+
+template <class C>
+const char* last_error(void* self) {
+  return static_cast<Instance<C>*>(self)->error.c_str();
+}
+
+template <class C>
+void* create(const char* params_json, const cavern_host* host, char* err, size_t err_len) {
+  try {
+    auto params = C::param_table().parse_text(params_json ? params_json : "");
+    auto inst = std::make_unique<Instance<C>>();
+    inst->obj = std::make_unique<C>(params, host);
+    return inst.release();
+  } catch (const std::exception& e) {
+    write_error(err, err_len, e.what());
+  } catch (...) {
+    write_error(err, err_len, "unknown exception in create");
+  }
+  return nullptr;
+}
+
+template <class C>
+void destroy(void* self) {
+  delete static_cast<Instance<C>*>(self);
+}
+
+template <int Kind, class C>
+struct Vtable;
+
+template <class C>
+struct Vtable<CAVERN_KIND_VEHICLE, C> {
+  static const cavern_vehicle_vtable* get() {
+    static const cavern_vehicle_vtable vt = {
+        sizeof(cavern_vehicle_vtable),
+        [](void* s, cavern_vehicle_info* out) {
+          return guarded<C>(s, [&](C& c) { *out = c.info(); });
+        },
+        [](void* s, const double* x, const double* u, const double* d, double* xdot) {
+          return guarded<C>(s, [&](C& c) { c.dynamics(x, u, d, xdot); });
+        },
+        [](void* s, const cavern_interval* x, const double* u, const cavern_interval* d,
+           cavern_interval* xdot) {
+          return guarded<C>(s, [&](C& c) {
+            const size_t n = c.info().state_dim;
+            IntervalRaw xi[CAVERN_MAX_STATE], di[3], fi[CAVERN_MAX_STATE];
+            for (size_t i = 0; i < n; ++i) xi[i] = from_abi(x[i]);
+            for (size_t i = 0; i < 3; ++i) di[i] = from_abi(d[i]);
+            c.dynamics_interval(xi, u, di, fi);
+            for (size_t i = 0; i < n; ++i) xdot[i] = to_abi(fi[i]);
+          });
+        },
+        [](void* s, const double* x, const double* v, double* u) {
+          return guarded<C>(s, [&](C& c) { c.controller(x, v, u); });
+        },
+        [](void* s, const double* p, double yaw, double* x) {
+          return guarded<C>(s, [&](C& c) { c.hover_state(p, yaw, x); });
+        },
+        [](void* s, const double* x, cavern_kinematics* out) {
+          return guarded<C>(s, [&](C& c) { *out = c.kinematics(x); });
+        },
+        [](void* s, const cavern_interval* x, cavern_kinematics_interval* out) {
+          return guarded<C>(s, [&](C& c) {
+            const size_t n = c.info().state_dim;
+            IntervalRaw xi[CAVERN_MAX_STATE];
+            for (size_t i = 0; i < n; ++i) xi[i] = from_abi(x[i]);
+            *out = c.kinematics_interval(xi);
+          });
+        },
+        [](void* s, double* x) {
+          return guarded<C>(s, [&](C& c) {
+            if constexpr (requires { c.normalize(x); }) c.normalize(x);
+          });
+        },
+        &last_error<C>};
+    return &vt;
+  }
+};
+
+template <class C>
+struct Vtable<CAVERN_KIND_BACKUP, C> {
+  static const cavern_backup_vtable* get() {
+    static const cavern_backup_vtable vt = {
+        sizeof(cavern_backup_vtable),
+        [](void* s, const cavern_kinematics* k, double* v) {
+          return guarded<C>(s, [&](C& c) { c.velocity(*k, v); });
+        },
+        [](void* s, const cavern_kinematics* k, double* h) {
+          return guarded<C>(s, [&](C& c) { *h = c.backup_set(*k); });
+        },
+        [](void* s, const cavern_kinematics_interval* k, double* h) {
+          return guarded<C>(s, [&](C& c) { *h = c.backup_set_lower(*k); });
+        },
+        &last_error<C>};
+    return &vt;
+  }
+};
+
+template <class C>
+struct Vtable<CAVERN_KIND_FILTER, C> {
+  static const cavern_filter_vtable* get() {
+    static const cavern_filter_vtable vt = {
+        sizeof(cavern_filter_vtable),
+        [](void* s, const cavern_filter_input* in, cavern_filter_output* out) {
+          return guarded<C>(s, [&](C& c) { c.filter(*in, *out); });
+        },
+        &last_error<C>};
+    return &vt;
+  }
+};
+
+template <class C>
+struct Vtable<CAVERN_KIND_PLANNER, C> {
+  static const cavern_planner_vtable* get() {
+    using KnownFn = int (*)(void*, const double*, size_t, uint8_t*);
+    using SaveFn = int (*)(void*, const char*);
+    using DiagFn = const char* (*)(void*);
+    KnownFn known = nullptr;
+    SaveFn save = nullptr;
+    DiagFn diag = nullptr;
+    if constexpr (requires(C & c, const double* p, size_t n, uint8_t* o) { c.known(p, n, o); })
+      known = [](void* s, const double* p, size_t n, uint8_t* o) {
+        return guarded<C>(s, [&](C& c) { c.known(p, n, o); });
+      };
+    if constexpr (requires(C & c, const std::string& p) { c.save_map(p); })
+      save = [](void* s, const char* path) {
+        return guarded<C>(s, [&](C& c) { c.save_map(std::string(path)); });
+      };
+    if constexpr (requires(C & c) { c.diagnostics(); })
+      diag = [](void* s) -> const char* {
+        auto* inst = static_cast<Instance<C>*>(s);
+        try {
+          thread_local std::string buf;
+          buf = inst->obj->diagnostics();
+          return buf.c_str();
+        } catch (...) {
+          return nullptr;
+        }
+      };
+    static const cavern_planner_vtable vt = {
+        sizeof(cavern_planner_vtable),
+        [](void* s, const cavern_planner_input* in, cavern_planner_output* out) {
+          return guarded<C>(s, [&](C& c) { c.plan(*in, *out); });
+        },
+        known,
+        save,
+        diag,
+        &last_error<C>};
+    return &vt;
+  }
+};
+
+template <int Kind, class C>
+const cavern_descriptor* describe(const char* name, const char* version, const char* summary) {
+  static const std::string doc = C::param_table().doc_json();
+  static const cavern_descriptor d = {CAVERN_ABI_VERSION,
+                                      sizeof(cavern_descriptor),
+                                      static_cast<uint32_t>(Kind),
+                                      name,
+                                      version,
+                                      summary,
+                                      doc.c_str(),
+                                      &create<C>,
+                                      &destroy<C>,
+                                      Vtable<Kind, C>::get()};
+  return &d;
+}
+
+}  // namespace sdk
+}  // namespace cavern
+
+// Exports the plugin's entry symbol. Use once per plugin library.
+#define CAVERN_REGISTER_PLUGIN(KIND, CLASS, NAME, VERSION, SUMMARY)                    \
+  extern "C" CAVERN_PLUGIN_EXPORT const cavern_descriptor* cavern_plugin_entry(void) { \
+    return ::cavern::sdk::describe<KIND, CLASS>(NAME, VERSION, SUMMARY);               \
+  }
+
+#endif  // CAVERN_SDK_HPP

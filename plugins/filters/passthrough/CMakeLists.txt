@@ -1,0 +1,1 @@
+cavern_add_plugin(NAME passthrough KIND filter SOURCES plugin.cpp)
