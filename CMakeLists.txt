@@ -16,6 +16,8 @@ endif()
 
 option(CAVERN_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(CAVERN_BUILD_TESTS "Build the GoogleTest suites and benchmarks" ON)
+# Developer aid: folder names (engine areas, plugins, test suites) to leave out of the build.
+set(CAVERN_SKIP "" CACHE STRING "Semicolon-separated folder names to skip")
 set(CAVERN_SANITIZE "" CACHE STRING "Sanitizers: '', 'address,undefined' or 'thread'")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
@@ -34,7 +36,10 @@ file(GLOB _plugin_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plugins/*/
 list(SORT _plugin_lists)
 foreach(_l IN LISTS _plugin_lists)
   get_filename_component(_d ${_l} DIRECTORY)
-  add_subdirectory(${_d})
+  get_filename_component(_n ${_d} NAME)
+  if(NOT _n IN_LIST CAVERN_SKIP)
+    add_subdirectory(${_d})
+  endif()
 endforeach()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/CMakeLists.txt)

@@ -21,7 +21,10 @@ file(GLOB _area_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/CMakeL
 list(SORT _area_lists)
 foreach(_l IN LISTS _area_lists)
   get_filename_component(_d ${_l} DIRECTORY)
-  add_subdirectory(${_d})
+  get_filename_component(_n ${_d} NAME)
+  if(NOT _n IN_LIST CAVERN_SKIP)
+    add_subdirectory(${_d})
+  endif()
 endforeach()
 
 add_subdirectory(app)

@@ -1,1 +1,8 @@
-target_sources(cavern_engine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} / errors.cpp)
+target_sources(cavern_engine PRIVATE
+  ${CMAKE_CURRENT_SOURCE_DIR}/errors.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/json_io.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/plugins.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/scenario.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/sensing_null.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/sensing_factory_tmp.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/sim.cpp)

@@ -1,0 +1,157 @@
+#include "app/commands.hpp"
+
+#include <cstdio>
+#include <iostream>
+
+#include "core/errors.hpp"
+#include "core/plugins.hpp"
+#include "core/scenario.hpp"
+#include "core/sim.hpp"
+
+namespace cavern {
+namespace {
+
+// Options shared by run and validate.
+struct ScenarioArgs {
+  std::string file;
+  std::vector<std::string> sets;
+  int seed = -1;
+  void add(CLI::App* sub) {
+    sub->add_option("scenario", file, "scenario JSON file")->required();
+    sub->add_option("--set", sets, "override one value: /json/pointer=VALUE (VALUE is JSON if it "
+                                   "parses, else a string); repeatable");
+    sub->add_option("--seed", seed, "override the scenario's seed")->check(CLI::NonNegativeNumber);
+  }
+  Scenario load() const {
+    return load_scenario(file, sets, seed >= 0 ? std::optional<int>(seed) : std::nullopt);
+  }
+};
+
+class RunCommand : public Command {
+ public:
+  void add_to(CLI::App& app) override {
+    sub_ = app.add_subcommand("run", "run one scenario and write its run folder");
+    args_.add(sub_);
+    sub_->add_option("--out", out_, "run folder (default runs/<name>-<seed>)");
+    sub_->add_option("--threads", threads_, "sensing threads (0 = all cores)")
+        ->check(CLI::NonNegativeNumber);
+    sub_->add_flag("--quiet", quiet_, "no progress line, no result line");
+  }
+  int run() override {
+    Scenario sc = args_.load();
+    PluginRegistry reg(sc.plugin_path);
+    RunOptions opt;
+    opt.out_dir = out_;
+    opt.threads = threads_;
+    opt.progress = !quiet_;
+    RunResult r = run_scenario(sc, opt, reg);
+    if (!quiet_) {
+      const Json& s = r.summary;
+      auto show = [&](const char* k) { return s[k].is_null() ? std::string("null") : s[k].dump(); };
+      std::printf("%s: sim %.1f s in %.2f s (rtf %.1f), collided=%s, min_clearance_m=%s, "
+                  "mean_speed_mps=%.3f, max_speed_mps=%.3f\n",
+                  sc.name.c_str(), s["sim_time_s"].get<double>(), s["wall_time_s"].get<double>(),
+                  s["rtf"].get<double>(), show("collided").c_str(),
+                  show("min_clearance_m").c_str(), s["mean_speed_mps"].get<double>(),
+                  s["max_speed_mps"].get<double>());
+      std::printf("results: %s/summary.json\n", r.out_dir.c_str());
+    }
+    return 0;
+  }
+
+ private:
+  ScenarioArgs args_;
+  std::string out_;
+  int threads_ = 0;
+  bool quiet_ = false;
+};
+
+class ValidateCommand : public Command {
+ public:
+  void add_to(CLI::App& app) override {
+    sub_ = app.add_subcommand("validate",
+                              "check a scenario and every plugin's params without running it");
+    args_.add(sub_);
+    sub_->add_flag("--print", print_, "print the resolved scenario");
+  }
+  int run() override {
+    Scenario sc = args_.load();
+    PluginRegistry reg(sc.plugin_path);
+    auto ps = make_plugin_set(sc, reg);
+    if (print_) std::cout << sc.resolved().dump(2) << "\n";
+    std::printf("%s: ok\n", args_.file.c_str());
+    return 0;
+  }
+
+ private:
+  ScenarioArgs args_;
+  bool print_ = false;
+};
+
+class PluginsCommand : public Command {
+ public:
+  void add_to(CLI::App& app) override {
+    sub_ = app.add_subcommand("plugins", "list the plugins found: kind, version, params");
+    sub_->add_option("--path", extra_, "extra plugin folders to search");
+    sub_->add_flag("--json", json_, "machine-readable output");
+  }
+  int run() override {
+    PluginRegistry reg(extra_);
+    if (json_) {
+      Json out = Json::array();
+      for (const auto& p : reg.plugins()) {
+        Json params = Json::parse(p.desc->params_doc ? p.desc->params_doc : "[]", nullptr, false);
+        out.push_back({{"kind", kind_name(p.kind())},
+                       {"name", p.name()},
+                       {"version", p.desc->version},
+                       {"summary", p.desc->summary ? p.desc->summary : ""},
+                       {"file", p.path},
+                       {"params", params.is_discarded() ? Json::array() : params}});
+      }
+      std::cout << Json{{"plugins", out}, {"rejected", reg.rejected()}, {"search_path", reg.dirs()}}
+                       .dump(2)
+                << "\n";
+      return 0;
+    }
+    std::printf("search path:");
+    for (const auto& d : reg.dirs()) std::printf(" %s", d.c_str());
+    std::printf("\n");
+    for (uint32_t k = CAVERN_KIND_VEHICLE; k <= CAVERN_KIND_PLANNER; ++k) {
+      for (const auto& p : reg.plugins()) {
+        if (p.kind() != k) continue;
+        std::printf("\n%-8s %s %s  %s\n         %s\n", kind_name(k), p.name().c_str(),
+                    p.desc->version, p.desc->summary ? p.desc->summary : "", p.path.c_str());
+        Json params = Json::parse(p.desc->params_doc ? p.desc->params_doc : "[]", nullptr, false);
+        if (params.is_discarded() || !params.is_array()) {
+          std::printf("         (params documentation is not valid JSON)\n");
+          continue;
+        }
+        for (const auto& e : params) {
+          std::string def = e.value("required", false) ? "required" : "default " + e["default"].dump();
+          std::string unit = e.value("unit", "");
+          std::printf("    %-22s %-10s %s; %s. %s\n", e.value("key", "").c_str(),
+                      unit.empty() ? "" : ("[" + unit + "]").c_str(), e.value("type", "").c_str(),
+                      def.c_str(), e.value("doc", "").c_str());
+        }
+      }
+    }
+    for (const auto& r : reg.rejected()) std::printf("\nrejected: %s\n", r.c_str());
+    return 0;
+  }
+
+ private:
+  std::vector<std::string> extra_;
+  bool json_ = false;
+};
+
+}  // namespace
+
+std::vector<std::unique_ptr<Command>> make_commands() {
+  std::vector<std::unique_ptr<Command>> v;
+  v.push_back(std::make_unique<RunCommand>());
+  v.push_back(std::make_unique<ValidateCommand>());
+  v.push_back(std::make_unique<PluginsCommand>());
+  return v;
+}
+
+}  // namespace cavern

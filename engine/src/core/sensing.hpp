@@ -1,0 +1,55 @@
+// What the run loop needs from the world: LIDAR scans, the obstacle cloud filters see, and the
+// ground-truth monitor. Implemented in engine/src/world (heavy headers stay there).
+#ifndef CAVERN_CORE_SENSING_HPP
+#define CAVERN_CORE_SENSING_HPP
+
+#include <memory>
+#include <string>
+
+#include "cavern/plugin_abi.h"
+#include "core/scenario.hpp"
+
+namespace cavern {
+
+struct MonitorStats {
+  bool enabled = false;
+  bool collided = false;
+  int collisions = 0;              // contact episodes
+  double first_collision_t = NAN;  // s
+  double min_clearance_m = NAN;    // sphere surface to mesh
+  double last_clearance_m = NAN;   // lower bound at the latest step
+  long exact_queries = 0;          // full distance queries paid
+};
+
+class Sensing {
+ public:
+  virtual ~Sensing() = default;
+  virtual bool has_lidar() const = 0;
+  // Records the body pose (position, roll/pitch/yaw) at physics time t, for the spinning LIDAR.
+  virtual void record_pose(double t, const double* position, const double* rpy) = 0;
+  // At a control tick at time t: if a revolution completed at or before t, casts it, rebuilds
+  // the obstacle cloud and returns the scan (valid until the next call); else nullptr.
+  virtual const cavern_scan* poll_scan(double t) = 0;
+  // The cloud filters see: fixed between scans; empty before the first scan.
+  virtual const cavern_obstacles* obstacles() const = 0;
+  // Ground truth between two physics positions; max_speed bounds the speed over the step.
+  virtual void monitor_step(double t, const double* p_prev, const double* p, double max_speed) = 0;
+  virtual MonitorStats monitor() const = 0;
+  // Writes the latest scan as binary PLY.
+  virtual void save_scan(const std::string& path) const = 0;
+  // Number of scans completed so far.
+  virtual long scans() const = 0;
+  // Process CPU seconds spent in ray casting and in the monitor.
+  virtual double cpu_lidar_s() const = 0;
+  virtual double cpu_monitor_s() const = 0;
+  // Triangles in the loaded world (0 without one).
+  virtual size_t triangles() const = 0;
+};
+
+// The world of a scenario (mesh or generated cave), its LIDAR and monitor.
+// radius is the vehicle's collision radius. Throws InputError for bad meshes.
+std::unique_ptr<Sensing> make_sensing(const Scenario& sc, double radius, int threads);
+
+}  // namespace cavern
+
+#endif  // CAVERN_CORE_SENSING_HPP

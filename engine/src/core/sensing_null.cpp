@@ -1,0 +1,41 @@
+// The sensing of a scenario without a world: no LIDAR, no obstacles, no monitor.
+#include <cmath>
+
+#include "core/sensing.hpp"
+#include "core/sensing_null.hpp"
+
+namespace cavern {
+namespace {
+
+double null_nearest(void*, const double*, size_t* idx) {
+  if (idx) *idx = 0;
+  return INFINITY;
+}
+double null_box(void*, const double*, const double*) { return INFINITY; }
+size_t null_within(void*, const double*, double, size_t*, size_t) { return 0; }
+size_t null_knn(void*, const double*, size_t, size_t*) { return 0; }
+
+class NullSensing final : public Sensing {
+ public:
+  NullSensing() { obs_ = {nullptr, 0, nullptr, &null_nearest, &null_box, &null_within, &null_knn}; }
+  bool has_lidar() const override { return false; }
+  void record_pose(double, const double*, const double*) override {}
+  const cavern_scan* poll_scan(double) override { return nullptr; }
+  const cavern_obstacles* obstacles() const override { return &obs_; }
+  void monitor_step(double, const double*, const double*, double) override {}
+  MonitorStats monitor() const override { return {}; }
+  void save_scan(const std::string&) const override {}
+  long scans() const override { return 0; }
+  double cpu_lidar_s() const override { return 0; }
+  double cpu_monitor_s() const override { return 0; }
+  size_t triangles() const override { return 0; }
+
+ private:
+  cavern_obstacles obs_{};
+};
+
+}  // namespace
+
+std::unique_ptr<Sensing> make_null_sensing() { return std::make_unique<NullSensing>(); }
+
+}  // namespace cavern
