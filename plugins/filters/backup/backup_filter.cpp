@@ -1,0 +1,247 @@
+#include "backup_filter.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+namespace cavern::filters {
+
+const ParamTable<BackupParams>& BackupFilter::param_table() {
+  using P = BackupParams;
+  static const ParamTable<P> t = [] {
+    ParamTable<P> tt{
+        number("horizon_s", &P::horizon_s, "s", "backup horizon T", Range{0.0, 10.0, true, false}),
+        number("step_s", &P::step_s, "s", "integration step; 0 = the host's control_dt",
+               between(0.0, 0.1)),
+        number("hard_margin_m", &P::hard_margin_m, "m",
+               "hard margin added to the collision radius in h", non_negative()),
+        number("delta_m", &P::delta_m, "m", "Delta_m of Eq. 23 (soft - hard margin)", positive()),
+        boolean("robust", &P::robust, "interval-robust backup flow (§III)"),
+        string("mode", &P::mode,
+               "paper: Eq. 22-23; sound: the held v_safe then the backup must be safe "
+               "(lambda bisection)",
+               {"paper", "sound"}),
+        object("model", &P::model,
+               "JSON merge patch on the plant's params for the prediction model ({} = plant)"),
+        integer("traj_every", &P::traj_every, "ticks",
+                "write the backup trajectory every N ticks (0 = never)", between(0, 1e6)),
+        number("backup_set_scale", &P::backup_set_scale, "m",
+               "H_b = scale * h_b when the end state is outside S_b", positive()),
+        number("other_state_rel_bound", &P::other_state_rel_bound, "",
+               "robust: initial half-width of non-kinematic states, relative to |x_i|",
+               between(0.0, 1.0)),
+        integer("bisection_steps", &P::bisection_steps, "", "sound: halvings of lambda",
+                between(0, 30)),
+        number("sound_tolerance_m", &P::sound_tolerance_m, "m",
+               "sound: accepted trajectories have h_T >= this", non_negative()),
+    };
+    return tt;
+  }();
+  return t;
+}
+
+namespace {
+
+Predictor make_predictor(const BackupParams& p, const cavern_host* host) {
+  if (!host) throw std::runtime_error("backup filter needs a host");
+  cavern_vehicle_ref veh = host->vehicle;
+  if (p.model.is_object() && !p.model.empty()) {
+    if (!host->make_vehicle) throw ParamError("/model: the host cannot build a patched vehicle");
+    char err[512] = {0};
+    const std::string patch = p.model.dump();
+    if (host->make_vehicle(host->host_ctx, patch.c_str(), &veh, err, sizeof err) != 0)
+      throw ParamError(std::string("/model: ") + err);
+  }
+  return Predictor(VehicleRef(veh), BackupRef(host->backup));
+}
+
+}  // namespace
+
+BackupFilter::BackupFilter(const Params& p, const cavern_host* host)
+    : p_(p),
+      pred_(make_predictor(p, host)),
+      unc_(host->uncertainty),
+      control_dt_(host->control_dt_s) {
+  init();
+}
+
+BackupFilter::BackupFilter(const Params& p, Predictor pred, const cavern_uncertainty& unc,
+                           double control_dt)
+    : p_(p), pred_(std::move(pred)), unc_(unc), control_dt_(control_dt) {
+  init();
+}
+
+void BackupFilter::init() {
+  if (!(control_dt_ > 0)) throw std::runtime_error("backup filter: control_dt must be > 0");
+  h_ = p_.step_s > 0 ? p_.step_s : control_dt_;
+  sound_ = p_.mode == "sound";
+  const size_t n = pred_.n();
+  icfg_.halfwidth.assign(n, 0.0);
+  icfg_.max_force_n = unc_.max_force_n;
+  icfg_.faces = pred_.self_dependent(p_.horizon_s + control_dt_);
+}
+
+BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const double* v_hold,
+                                                double t_hold, const cavern_obstacles* obs) {
+  ++flows_;
+  Work& w = scratch_;
+  const double inflate = pred_.radius() + p_.hard_margin_m;
+  const double duration = (v_hold ? t_hold : 0.0) + p_.horizon_s;
+  pred_.integrate(x_hat, v_hold, t_hold, duration, h_, w.nom);
+  const size_t steps = w.nom.steps;
+  Evaluation ev;
+  w.h.assign(steps + 1, INFINITY);
+  if (!p_.robust) {
+    ev.ok = true;
+    for (size_t k = 0; k <= steps; ++k) {
+      w.h[k] = cloud_barrier(obs, w.nom.state(k), inflate);
+      ev.h_min = std::min(ev.h_min, w.h[k]);
+    }
+    ev.h_b = pred_.backup_set(w.nom.final_state());
+  } else {
+    const size_t n = pred_.n();
+    const auto& roles = pred_.roles();
+    for (size_t i = 0; i < n; ++i) {
+      double b = 0;
+      switch (roles[i]) {
+        case StateRole::kPosition:
+          b = unc_.position_m;
+          break;
+        case StateRole::kVelocity:
+          b = unc_.velocity_mps;
+          break;
+        case StateRole::kAttitude:
+          b = unc_.attitude_rad;
+          break;
+        case StateRole::kRate:
+          b = unc_.rate_radps;
+          break;
+        case StateRole::kOther:
+          b = p_.other_state_rel_bound * std::fabs(x_hat[i]);
+          break;
+      }
+      icfg_.halfwidth[i] = b;
+    }
+    integrate_interval(pred_, w.nom, x_hat, icfg_, w.ivl);
+    ev.ok = w.ivl.ok;
+    if (ev.ok) {
+      // Segment boxes, chunked (see the header).
+      constexpr size_t kChunk = 8;
+      const double enough = 3.0 * p_.delta_m;
+      for (size_t c = 0; c < steps; c += kChunk) {
+        const size_t e = std::min(steps, c + kChunk);
+        double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+        for (size_t k = c; k < e; ++k)
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], w.ivl.seg_box[k * 6 + a]);
+            hi[a] = std::max(hi[a], w.ivl.seg_box[k * 6 + 3 + a]);
+          }
+        const double hc = box_barrier(obs, lo, hi, inflate);
+        if (hc >= enough) {
+          for (size_t k = c; k <= e; ++k) w.h[k] = std::min(w.h[k], hc);
+          ev.h_min = std::min(ev.h_min, hc);
+          continue;
+        }
+        for (size_t k = c; k < e; ++k) {
+          const double hs =
+              box_barrier(obs, &w.ivl.seg_box[k * 6], &w.ivl.seg_box[k * 6 + 3], inflate);
+          w.h[k] = std::min(w.h[k], hs);
+          w.h[k + 1] = std::min(w.h[k + 1], hs);
+          ev.h_min = std::min(ev.h_min, hs);
+        }
+      }
+      if (steps == 0) {
+        ev.h_min = box_barrier(obs, &w.ivl.point_box[0], &w.ivl.point_box[3], inflate);
+        w.h[0] = ev.h_min;
+      }
+      ev.h_b = w.ivl.h_b_provided ? w.ivl.h_b_lower : pred_.backup_set(w.nom.final_state());
+    }
+  }
+  if (ev.ok) {
+    const double hb_term = ev.h_b >= 0 ? INFINITY : std::min(p_.backup_set_scale * ev.h_b, -1e-12);
+    ev.h_T = std::min(ev.h_min, hb_term);
+  } else {
+    ev.h_T = -INFINITY;
+  }
+  w.ev = ev;
+  return ev;
+}
+
+void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& out) {
+  if (in.state_dim != pred_.n())
+    throw std::runtime_error("backup filter: state_dim differs from the prediction model");
+  flows_ = 0;
+  const double* x = in.x_hat;
+  double v_b[4];
+  pred_.backup_velocity(x, v_b);
+
+  // The paper's law from the pure backup trajectory.
+  Evaluation ev = evaluate(x, nullptr, 0.0, in.obstacles);
+  std::swap(best_, scratch_);
+  double lambda = blend_lambda(ev.h_T, p_.delta_m);
+
+  if (sound_) {
+    double v[4];
+    auto candidate = [&](double l) {
+      blend(l, in.v_in, v_b, v);
+      return evaluate(x, v, control_dt_, in.obstacles);
+    };
+    const double tol = p_.sound_tolerance_m;
+    Evaluation e = candidate(lambda);
+    if (e.h_T >= tol) {
+      std::swap(best_, scratch_);
+      ev = e;
+    } else {
+      Evaluation e0 = candidate(0.0);
+      std::swap(best_, scratch_);
+      ev = e0;
+      double lo = 0.0, hi = lambda;
+      if (e0.h_T >= tol) {
+        for (int i = 0; i < p_.bisection_steps && hi > 0; ++i) {
+          const double mid = 0.5 * (lo + hi);
+          Evaluation em = candidate(mid);
+          if (em.h_T >= tol) {
+            lo = mid;
+            ev = em;
+            std::swap(best_, scratch_);
+          } else {
+            hi = mid;
+          }
+        }
+      }
+      lambda = lo;
+    }
+  }
+
+  blend(lambda, in.v_in, v_b, out.v_safe);
+  out.h_T = std::clamp(ev.h_T, -1e9, 1e9);  // outputs must be finite
+  out.lambda = lambda;
+  out.backup_active = lambda < 0.5 ? 1 : 0;
+  out.traj_count = 0;
+  if (p_.traj_every > 0 && tick_ % p_.traj_every == 0) write_traj(out);
+  ++tick_;
+}
+
+void BackupFilter::write_traj(cavern_filter_output& out) const {
+  if (!out.traj || out.traj_capacity == 0) return;
+  const NominalTrajectory& nom = best_.nom;
+  const size_t total = nom.steps + 1;
+  if (nom.x.size() < total * nom.n) return;
+  const size_t stride = (total + out.traj_capacity - 1) / out.traj_capacity;
+  const bool boxes = p_.robust && best_.ivl.ok && best_.ivl.point_box.size() >= total * 6;
+  uint32_t c = 0;
+  for (size_t k = 0; k < total && c < out.traj_capacity; k += stride) {
+    cavern_traj_sample& s = out.traj[c++];
+    s.t = static_cast<double>(k) * nom.h;
+    for (int a = 0; a < 3; ++a) {
+      s.position[a] = nom.state(k)[a];
+      s.box_lo[a] = boxes ? best_.ivl.point_box[k * 6 + a] : s.position[a];
+      s.box_hi[a] = boxes ? best_.ivl.point_box[k * 6 + 3 + a] : s.position[a];
+    }
+    const double hk = k < best_.h.size() ? best_.h[k] : NAN;
+    s.h = std::isfinite(hk) ? hk : 1e9;
+  }
+  out.traj_count = c;
+}
+
+}  // namespace cavern::filters

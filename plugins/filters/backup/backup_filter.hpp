@@ -1,0 +1,159 @@
+// Filter plugin `backup`: the paper's backup-trajectory safety filter (§II-B, §IV-C), its
+// interval-robust mode (§III, §IV-E) and a discrete-time-sound variant.
+//
+// Every control tick, from the estimate x_hat:
+//  1. predict the closed loop under the backup policy: the prediction vehicle (the plant's
+//     plugin, or the plant's params merged with `model`) with its velocity controller fed
+//     the backup plugin's v_b, over horizon_s with step step_s (prediction.hpp: RK4, the
+//     controller output held over each step);
+//  2. h_T = min( min_k h(phi_tk), H_b ) (Eq. 9) with the point-cloud barrier
+//     h = distance to the nearest sensed point - (collision radius + hard_margin_m), and
+//     the backup-set term H_b = +inf when h_b(phi_T) >= 0, H_b = backup_set_scale * h_b(phi_T)
+//     (< 0) otherwise. h_b is in the backup plugin's own units (stop_hover: not metres), so
+//     it is used only for its sign: "h_T < 0 if the end state is not in S_b", as in the paper,
+//     without letting an h_b of a different unit cap h_T (and so lambda) when the end state
+//     is comfortably in S_b. Consequence: h_T is discontinuous where h_b(phi_T) crosses 0; with
+//     a horizon long enough for the backup to settle this never happens near obstacles, and
+//     the sound mode does not rely on continuity at all;
+//  3. lambda = 1 - exp(-3 h_T / delta_m) (Eq. 23; 0 when h_T <= 0), and
+//     v_safe = lambda v_in + (1 - lambda) v_b(x_hat) (Eq. 22); yaw rate blended the same way.
+//
+// Robust mode (robust = true): step 1 becomes the rigorous interval enclosure of
+// interval_flow.hpp (read its header for the argument and its limits: it encloses the flow
+// driven by the NOMINAL input sequence, the paper's choice, not the true feedback loop).
+// The initial box is x_hat +- the host's estimate bounds: position_m on x[0..2],
+// velocity_mps on x[3..5], attitude_rad and rate_radps on the components that the vehicle's
+// kinematics() maps to rpy and omega (found by probing), and other_state_rel_bound * |x_i|
+// on every other component (rotor speeds of quadrotor16: the host declares no bound for
+// them; 1% of the speed by default, i.e. ~5 rad/s at hover, a conservative ESC-telemetry
+// figure). Disturbance: the box [-max_force_n, max_force_n]^3 N on the centre of mass.
+// h over a segment = box_distance(position box of the segment) - (r + hard_margin_m), i.e.
+// the distance from the box grown by the collision sphere (Minkowski sum) to the cloud;
+// segments cover continuous time. H_b uses the backup plugin's interval lower bound of h_b
+// over the final box (the nominal end state's h_b if the backup has none). To save
+// box queries, chunks of 8 segments are first checked as one hull box; a chunk whose hull
+// has h >= 3 delta_m (lambda >= 0.9999) contributes that lower bound without refinement
+// (conservative).
+//
+// Discrete-time soundness (mode = "sound"). Proposition 1 is continuous-time; the engine
+// holds v_safe for a whole control period, during which the blend can leave Omega. The sound
+// mode evaluates the trajectory that will actually be flown: "v_safe held for control_dt,
+// then the backup policy for horizon_s" and accepts lambda only if that whole trajectory has
+// h_T >= sound_tolerance_m. It starts from the paper's lambda and, if rejected, bisects
+// lambda in [0, lambda_paper] (bisection_steps halvings; the largest accepted value wins).
+// If even lambda = 0 is rejected it applies the pure backup (the only fallback left).
+// Invariant: if the trajectory accepted at tick k is safe and the plant follows the model,
+// the state at tick k+1 lies on it, so the lambda = 0 candidate at k+1 (the tail of the
+// accepted one, extended by control_dt inside S_b) is safe: h_T >= 0 at every tick by
+// construction. The tolerance absorbs the integration mismatch between the prediction
+// (step_s) and the plant (physics_dt). step_s should divide control_dt (default: equal).
+//
+// Params (key, unit, default):
+//  horizon_s              s     1.5      backup horizon T
+//  step_s                 s     0        integration step; 0 = the host's control_dt
+//  hard_margin_m          m     0.2      hard margin added to the collision radius in h
+//  delta_m                m     0.3      Delta_m of Eq. 23 (paper: soft - hard margin)
+//  robust                 -     false    interval-robust flow
+//  mode                   -     "paper"  "paper" (Eq. 22-23) | "sound" (see above)
+//  model                  -     {}       JSON merge patch on the plant's params for the
+//                                        prediction model ({} = the plant itself)
+//  traj_every             -     10       write the trajectory every N ticks (0 = never)
+//  backup_set_scale       m     1        scale of h_b when h_b(phi_T) < 0 (see 2.)
+//  other_state_rel_bound  -     0.01     robust: relative bound on non-kinematic states
+//  bisection_steps        -     6        sound: halvings of lambda
+//  sound_tolerance_m      m     0.01     sound: accepted trajectories have h_T >= this
+// Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
+// the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
+// position boxes (robust) or points.
+#ifndef CAVERN_FILTERS_BACKUP_BACKUP_FILTER_HPP
+#define CAVERN_FILTERS_BACKUP_BACKUP_FILTER_HPP
+
+#include <string>
+#include <vector>
+
+#include "interval_flow.hpp"
+#include "prediction.hpp"
+
+namespace cavern::filters {
+
+struct BackupParams {
+  double horizon_s = 1.5;
+  double step_s = 0.0;
+  double hard_margin_m = 0.2;
+  double delta_m = 0.3;
+  bool robust = false;
+  std::string mode = "paper";
+  Json model = Json::object();
+  int traj_every = 10;
+  double backup_set_scale = 1.0;
+  double other_state_rel_bound = 0.01;
+  int bisection_steps = 6;
+  double sound_tolerance_m = 0.01;
+};
+
+// Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).
+inline double blend_lambda(double h_T, double delta) {
+  if (!(h_T > 0)) return 0.0;
+  return 1.0 - std::exp(-3.0 * h_T / delta);
+}
+// Eq. 22 on all four components.
+inline void blend(double lambda, const double* v_in, const double* v_b, double* out) {
+  for (int i = 0; i < 4; ++i) out[i] = lambda * v_in[i] + (1.0 - lambda) * v_b[i];
+}
+
+class BackupFilter {
+ public:
+  using Params = BackupParams;
+  static const ParamTable<Params>& param_table();
+
+  // Plugin constructor: the prediction model is the host's vehicle, or a patched copy.
+  BackupFilter(const Params& p, const cavern_host* host);
+  // Direct constructor for tests and benchmarks.
+  BackupFilter(const Params& p, Predictor pred, const cavern_uncertainty& unc, double control_dt);
+
+  void filter(const cavern_filter_input& in, cavern_filter_output& out);
+
+  // One candidate: v_hold (may be null) for t_hold, then the backup, for t_hold + horizon.
+  struct Evaluation {
+    double h_T = -INFINITY;   // Eq. 9 with the H_b term
+    double h_min = INFINITY;  // min over the samples / segments of h
+    double h_b = -INFINITY;   // h_b of the end state (robust: lower bound)
+    bool ok = false;          // false if the interval enclosure failed
+  };
+  Evaluation evaluate(const double* x_hat, const double* v_hold, double t_hold,
+                      const cavern_obstacles* obs);
+
+  const Params& params() const { return p_; }
+  const Predictor& predictor() const { return pred_; }
+  double step() const { return h_; }
+  // The trajectory of the last decision (nominal states and, robust, the boxes).
+  const NominalTrajectory& nominal() const { return best_.nom; }
+  const IntervalFlow& boxes() const { return best_.ivl; }
+  int flows_last_tick() const { return flows_; }
+  long ticks() const { return tick_; }
+
+ private:
+  struct Work {
+    NominalTrajectory nom;
+    IntervalFlow ivl;
+    std::vector<double> h;  // per sample point (nominal) or point box (robust)
+    Evaluation ev;
+  };
+  void init();
+  void write_traj(cavern_filter_output& out) const;
+
+  Params p_;
+  Predictor pred_;
+  cavern_uncertainty unc_{};
+  double control_dt_ = 0.01;
+  double h_ = 0.01;
+  bool sound_ = false;
+  IntervalFlowConfig icfg_;
+  Work scratch_, best_;
+  int flows_ = 0;
+  long tick_ = 0;
+};
+
+}  // namespace cavern::filters
+
+#endif

@@ -1,0 +1,170 @@
+// Compiled with -frounding-math (INTERVAL_SOURCES). Everything between the RoundingGuard's
+// construction and destruction runs with the FPU rounding upward; only interval operations
+// and copies happen there, the nominal trajectory is computed before by the caller.
+#include "interval_flow.hpp"
+
+#include <cmath>
+
+namespace cavern::filters {
+
+namespace {
+
+using I = IntervalRaw;
+
+bool finite(const I& v) { return std::isfinite(v.lower()) && std::isfinite(v.upper()); }
+
+// Intersection that keeps `a` if the two are (numerically) disjoint; they cannot be
+// disjoint in exact arithmetic since both enclose the same solutions.
+I meet(const I& a, const I& b) {
+  const double lo = std::max(a.lower(), b.lower());
+  const double hi = std::min(a.upper(), b.upper());
+  return lo <= hi ? I(lo, hi) : a;
+}
+
+struct Evaluator {
+  const VehicleRef& veh;
+  size_t n;
+  cavern_interval d[3];
+  int evals = 0;
+  // f over a box; false if a bound is not finite.
+  bool operator()(const I* x, const double* u, I* out) {
+    cavern_interval xa[CAVERN_MAX_STATE], fa[CAVERN_MAX_STATE];
+    for (size_t i = 0; i < n; ++i) xa[i] = to_abi(x[i]);
+    veh.dynamics_interval(xa, u, d, fa);
+    ++evals;
+    for (size_t i = 0; i < n; ++i) {
+      out[i] = from_abi(fa[i]);
+      if (!finite(out[i]) || !(fa[i].lo <= fa[i].hi)) return false;
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
+void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
+                        const double* x_hat, const IntervalFlowConfig& cfg, IntervalFlow& out) {
+  const size_t n = pred.n();
+  const size_t steps = nominal.steps;
+  out.ok = false;
+  out.steps = 0;
+  out.point_box.assign((steps + 1) * 6, 0.0);
+  out.seg_box.assign(steps * 6, 0.0);
+  out.final_box.assign(n, cavern_interval{0, 0});
+  out.h_b_lower = -INFINITY;
+  out.h_b_provided = false;
+  const bool second = cfg.second_order_position && pred.position_rate_is_velocity();
+  std::vector<bool> faces = cfg.faces;
+  faces.resize(n, false);
+
+  RoundingGuard guard;  // one per flow
+  Evaluator f{pred.vehicle(), n, {}, 0};
+  const I dbox(-cfg.max_force_n, cfg.max_force_n);
+  for (auto& di : f.d) di = to_abi(dbox);
+  const I h(nominal.h);
+  const I h01(0.0, nominal.h);
+  const I half_h2 = h * h / 2.0;
+  const I h2_01 = I(0.0, half_h2.upper());
+
+  I X[CAVERN_MAX_STATE], B[CAVERN_MAX_STATE], E[CAVERN_MAX_STATE], F[CAVERN_MAX_STATE],
+      G[CAVERN_MAX_STATE], S[CAVERN_MAX_STATE], FS[CAVERN_MAX_STATE], Xn[CAVERN_MAX_STATE];
+  for (size_t i = 0; i < n; ++i) {
+    const double w = i < cfg.halfwidth.size() ? cfg.halfwidth[i] : 0.0;
+    X[i] = I(x_hat[i]) + I(-w, w);
+  }
+  auto store_point = [&](size_t k) {
+    for (int a = 0; a < 3; ++a) {
+      out.point_box[k * 6 + a] = X[a].lower();
+      out.point_box[k * 6 + 3 + a] = X[a].upper();
+    }
+  };
+  store_point(0);
+  bool have_guess = false;
+
+  for (size_t k = 0; k < steps; ++k) {
+    const double* u = nominal.input(k);
+    if (!have_guess) {
+      if (!f(X, u, G)) {
+        out.dynamics_evals = f.evals;
+        return;
+      }
+      have_guess = true;
+    }
+    // 1. A priori enclosure.
+    for (size_t i = 0; i < n; ++i) {
+      const I inc = h01 * G[i];
+      const double w = inc.upper() - inc.lower();
+      const double pad =
+          0.1 * w + 1e-12 * (1.0 + std::fabs(X[i].lower()) + std::fabs(X[i].upper()));
+      B[i] = I(X[i].lower() + inc.lower() - pad, X[i].upper() + inc.upper() + pad);
+    }
+    bool verified = false;
+    for (int it = 0; it < cfg.max_apriori_iters && !verified; ++it) {
+      if (!f(B, u, F)) break;
+      verified = true;
+      for (size_t i = 0; i < n; ++i) {
+        E[i] = X[i] + h01 * F[i];
+        if (!(E[i].lower() > B[i].lower() && E[i].upper() < B[i].upper())) verified = false;
+      }
+      if (!verified) {
+        for (size_t i = 0; i < n; ++i) {
+          const double lo = std::min(B[i].lower(), E[i].lower());
+          const double hi = std::max(B[i].upper(), E[i].upper());
+          const double pad = 0.25 * (hi - lo) + 1e-12 * (1.0 + std::fabs(lo) + std::fabs(hi));
+          B[i] = I(lo - pad, hi + pad);
+        }
+      }
+    }
+    if (!verified || !f(E, u, F)) {
+      out.dynamics_evals = f.evals;
+      return;
+    }
+    // E is an enclosure of the step; tighten with F = f(E).
+    for (size_t i = 0; i < n; ++i) E[i] = meet(E[i], X[i] + h01 * F[i]);
+
+    // 2. Generic components.
+    for (size_t i = 0; i < n; ++i) Xn[i] = meet(X[i] + h * F[i], E[i]);
+    // 3. Position, second order; segment box.
+    double seg[6];
+    for (int a = 0; a < 3; ++a) {
+      I seg_a = E[a];
+      if (second) {
+        Xn[a] = meet(Xn[a], X[a] + h * X[a + 3] + half_h2 * F[a + 3]);
+        seg_a = meet(seg_a, X[a] + h01 * X[a + 3] + h2_01 * F[a + 3]);
+      }
+      seg[a] = seg_a.lower();
+      seg[3 + a] = seg_a.upper();
+    }
+    // 4. Face bounds for self-dependent components.
+    for (size_t i = 0; i < n; ++i) {
+      if (!faces[i]) continue;
+      for (size_t j = 0; j < n; ++j) S[j] = E[j];
+      S[i] = meet(I(X[i].lower()) + h01 * F[i], E[i]);
+      if (!f(S, u, FS)) continue;
+      const double lo = (I(X[i].lower()) + h * FS[i]).lower();
+      S[i] = meet(I(X[i].upper()) + h01 * F[i], E[i]);
+      if (!f(S, u, FS)) continue;
+      const double hi = (I(X[i].upper()) + h * FS[i]).upper();
+      if (lo <= hi) Xn[i] = meet(Xn[i], I(lo, hi));
+    }
+    for (size_t i = 0; i < n; ++i) {
+      X[i] = Xn[i];
+      G[i] = F[i];
+    }
+    for (int a = 0; a < 6; ++a) out.seg_box[k * 6 + a] = seg[a];
+    store_point(k + 1);
+    out.steps = k + 1;
+  }
+
+  cavern_interval xa[CAVERN_MAX_STATE];
+  for (size_t i = 0; i < n; ++i) xa[i] = to_abi(X[i]);
+  for (size_t i = 0; i < n; ++i) out.final_box[i] = xa[i];
+  const cavern_kinematics_interval kin = pred.vehicle().kinematics_interval(xa);
+  const double hb = pred.backup().backup_set_lower(kin);
+  out.h_b_provided = !(hb == -INFINITY);
+  out.h_b_lower = hb;
+  out.dynamics_evals = f.evals;
+  out.ok = true;
+}
+
+}  // namespace cavern::filters

@@ -1,0 +1,142 @@
+#include "prediction.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cavern::filters {
+
+size_t steps_for(double duration, double h) {
+  if (!(duration > 0) || !(h > 0)) return 0;
+  const double r = duration / h;
+  return static_cast<size_t>(std::ceil(r * (1.0 - 1e-9)));
+}
+
+namespace {
+
+double kin_component(const cavern_kinematics& k, int which, int axis) {
+  switch (which) {
+    case 0:
+      return k.position[axis];
+    case 1:
+      return k.velocity[axis];
+    case 2:
+      return k.rpy[axis];
+    default:
+      return k.omega[axis];
+  }
+}
+
+}  // namespace
+
+Predictor::Predictor(VehicleRef vehicle, BackupRef backup)
+    : veh_(std::move(vehicle)), bk_(std::move(backup)) {
+  const size_t n = veh_.n();
+  const size_t m = veh_.m();
+  if (n < 6 || n > CAVERN_MAX_STATE) throw std::runtime_error("prediction vehicle: bad state_dim");
+  if (m > CAVERN_MAX_INPUT) throw std::runtime_error("prediction vehicle: bad input_dim");
+  std::vector<double> x0(n);
+  const double origin[3] = {0, 0, 0};
+  veh_.hover_state(origin, 0.0, x0.data());
+  const cavern_kinematics k0 = veh_.kinematics(x0.data());
+
+  // Roles of the components: perturb each and see which kinematic quantity moves.
+  roles_.assign(n, StateRole::kOther);
+  for (size_t i = 0; i < n; ++i) {
+    std::vector<double> x1 = x0;
+    const double eps = 1e-3;
+    x1[i] += eps;
+    const cavern_kinematics k1 = veh_.kinematics(x1.data());
+    int moved = -1, count = 0;
+    for (int w = 0; w < 4; ++w)
+      for (int a = 0; a < 3; ++a)
+        if (std::fabs(kin_component(k1, w, a) - kin_component(k0, w, a)) > 1e-9) {
+          if (moved != w) ++count;
+          moved = w;
+        }
+    if (count == 1) roles_[i] = static_cast<StateRole>(moved);
+  }
+  for (size_t i = 0; i < 3; ++i) {
+    if (roles_[i] != StateRole::kPosition || roles_[i + 3] != StateRole::kVelocity)
+      throw std::runtime_error("prediction vehicle: x[0..2] must be position and x[3..5] velocity");
+  }
+
+  // Probe states: hover, and hover moving with a tilt (where the controller acts).
+  std::vector<std::vector<double>> probes{x0};
+  {
+    std::vector<double> x = x0;
+    for (size_t i = 0; i < n; ++i) {
+      if (roles_[i] == StateRole::kVelocity) x[i] = 1.0 + 0.5 * static_cast<double>(i % 3);
+      if (roles_[i] == StateRole::kAttitude) x[i] = 0.1;
+      if (roles_[i] == StateRole::kRate) x[i] = 0.2;
+    }
+    probes.push_back(x);
+  }
+  pdot_is_v_ = true;
+  self_rate_.assign(n, 0.0);
+  const double zero_d[3] = {0, 0, 0};
+  const double v_zero[4] = {0, 0, 0, 0};
+  for (const auto& xp : probes) {
+    std::vector<double> u(std::max<size_t>(m, 1)), f0(n), fp(n), fm(n);
+    veh_.controller(xp.data(), v_zero, u.data());
+    veh_.dynamics(xp.data(), u.data(), zero_d, f0.data());
+    for (size_t i = 0; i < 3; ++i)
+      if (f0[i] != xp[i + 3]) pdot_is_v_ = false;
+    for (size_t i = 0; i < n; ++i) {
+      const double eps = 1e-4 * std::max(1.0, std::fabs(xp[i]));
+      std::vector<double> xa = xp, xb = xp;
+      xa[i] += eps;
+      xb[i] -= eps;
+      veh_.dynamics(xa.data(), u.data(), zero_d, fp.data());
+      veh_.dynamics(xb.data(), u.data(), zero_d, fm.data());
+      const double d = std::fabs(fp[i] - fm[i]) / (2 * eps);
+      if (std::isfinite(d)) self_rate_[i] = std::max(self_rate_[i], d);
+    }
+  }
+}
+
+std::vector<bool> Predictor::self_dependent(double horizon) const {
+  std::vector<bool> out(self_rate_.size());
+  for (size_t i = 0; i < out.size(); ++i) out[i] = self_rate_[i] * horizon > 0.05;
+  return out;
+}
+
+void Predictor::integrate(const double* x0, const double* v_hold, double t_hold, double duration,
+                          double h, NominalTrajectory& out) const {
+  const size_t n = veh_.n(), m = veh_.m();
+  const size_t steps = steps_for(duration, h);
+  const size_t hold = v_hold ? steps_for(t_hold, h) : 0;
+  out.n = n;
+  out.m = m;
+  out.h = h;
+  out.steps = steps;
+  out.x.resize((steps + 1) * n);
+  out.u.resize(steps * m);
+  out.v.resize(steps * 4);
+  std::copy(x0, x0 + n, out.x.begin());
+  static constexpr double kZero[3] = {0, 0, 0};
+  double k1[CAVERN_MAX_STATE], k2[CAVERN_MAX_STATE], k3[CAVERN_MAX_STATE], k4[CAVERN_MAX_STATE],
+      xs[CAVERN_MAX_STATE];
+  for (size_t k = 0; k < steps; ++k) {
+    const double* x = out.x.data() + k * n;
+    double* xn = out.x.data() + (k + 1) * n;
+    double* v = out.v.data() + k * 4;
+    double* u = out.u.data() + k * m;
+    if (k < hold) {
+      std::copy(v_hold, v_hold + 4, v);
+    } else {
+      backup_velocity(x, v);
+    }
+    veh_.controller(x, v, u);
+    veh_.dynamics(x, u, kZero, k1);
+    for (size_t i = 0; i < n; ++i) xs[i] = x[i] + 0.5 * h * k1[i];
+    veh_.dynamics(xs, u, kZero, k2);
+    for (size_t i = 0; i < n; ++i) xs[i] = x[i] + 0.5 * h * k2[i];
+    veh_.dynamics(xs, u, kZero, k3);
+    for (size_t i = 0; i < n; ++i) xs[i] = x[i] + h * k3[i];
+    veh_.dynamics(xs, u, kZero, k4);
+    for (size_t i = 0; i < n; ++i) xn[i] = x[i] + h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    veh_.normalize(xn);
+  }
+}
+
+}  // namespace cavern::filters

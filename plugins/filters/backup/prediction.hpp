@@ -1,0 +1,98 @@
+// Nominal (double) closed-loop prediction shared by the `backup` and `gatekeeper` filters.
+//
+// A prediction integrates the prediction vehicle (the plant's plugin, possibly with a
+// deliberately mismatched params patch) under its own velocity controller fed a velocity
+// command schedule:
+//   v(t) = v_hold            for t <  t_hold (rounded up to a whole number of steps),
+//   v(t) = v_b(phi_t)        afterwards (the backup plugin's command at the predicted state).
+// Integration: classical RK4 with step h, no disturbance. The controller output u is
+// sampled at the start of every step and held over it (zero-order hold), so the same
+// piecewise-constant u sequence can be replayed by the interval flow (interval_flow.hpp),
+// whose vehicle ABI takes a point input. The state is normalised (e.g. yaw wrap) after every
+// step through the vehicle's normalize().
+#ifndef CAVERN_FILTERS_BACKUP_PREDICTION_HPP
+#define CAVERN_FILTERS_BACKUP_PREDICTION_HPP
+
+#include <cavern/sdk.hpp>
+#include <vector>
+
+namespace cavern::filters {
+
+// A nominal trajectory: states at t_k = k h, k = 0..steps, and the command and input held
+// over each step [t_k, t_k+1), k = 0..steps-1.
+struct NominalTrajectory {
+  size_t n = 0;  // state dim
+  size_t m = 0;  // input dim
+  double h = 0;  // step (s)
+  size_t steps = 0;
+  std::vector<double> x;  // (steps + 1) * n
+  std::vector<double> u;  // steps * m
+  std::vector<double> v;  // steps * 4
+
+  const double* state(size_t k) const { return x.data() + k * n; }
+  const double* input(size_t k) const { return u.data() + k * m; }
+  const double* command(size_t k) const { return v.data() + k * 4; }
+  const double* final_state() const { return state(steps); }
+};
+
+// The number of steps that cover a duration: ceil(duration / h) with a 1e-9 relative slack so
+// that e.g. 1.5 / 0.01 gives 150 and not 151.
+size_t steps_for(double duration, double h);
+
+// How a vehicle's state components map to the kinematic quantities whose estimate bounds
+// the host declares. Found by probing kinematics() with unit perturbations at the hover
+// state: a component that moves only rpy is "attitude", only omega is "rate", and so on;
+// a component that moves none of them (e.g. rotor speeds) is "other".
+enum class StateRole { kPosition, kVelocity, kAttitude, kRate, kOther };
+
+class Predictor {
+ public:
+  Predictor() = default;
+  Predictor(VehicleRef vehicle, BackupRef backup);
+
+  const VehicleRef& vehicle() const { return veh_; }
+  const BackupRef& backup() const { return bk_; }
+  size_t n() const { return veh_.n(); }
+  double radius() const { return veh_.info().collision_radius_m; }
+  const std::vector<StateRole>& roles() const { return roles_; }
+  // True when f(x)[0..2] == x[3..5] was observed on probe states (position' = velocity);
+  // enables the second-order position enclosure of the interval flow.
+  bool position_rate_is_velocity() const { return pdot_is_v_; }
+  // Components whose own derivative depends strongly on themselves (|df_i/dx_i| T > 0.05 at
+  // the probe states, e.g. rotor speeds): the interval flow gives them face evaluations.
+  // Heuristic choice only: the enclosure is rigorous either way.
+  std::vector<bool> self_dependent(double horizon) const;
+
+  // Backup command at a state (4 numbers).
+  void backup_velocity(const double* x, double* v_b) const {
+    bk_.velocity(veh_.kinematics(x), v_b);
+  }
+  double backup_set(const double* x) const { return bk_.backup_set(veh_.kinematics(x)); }
+
+  // Integrates from x0 with v_hold for t_hold, then the backup policy, for `duration` s in all.
+  void integrate(const double* x0, const double* v_hold, double t_hold, double duration, double h,
+                 NominalTrajectory& out) const;
+
+ private:
+  VehicleRef veh_;
+  BackupRef bk_;
+  std::vector<StateRole> roles_;
+  std::vector<double> self_rate_;  // |df_i/dx_i| at the probe states (1/s)
+  bool pdot_is_v_ = false;
+};
+
+// The point-cloud barrier of a position: distance to the nearest sensed point minus
+// (collision radius + hard margin). +inf - r for an empty cloud.
+inline double cloud_barrier(const cavern_obstacles* obs, const double* p, double inflate) {
+  if (!obs || obs->count == 0 || !obs->nearest) return INFINITY;
+  return obs->nearest(obs->ctx, p, nullptr) - inflate;
+}
+inline double box_barrier(const cavern_obstacles* obs, const double* lo, const double* hi,
+                          double inflate) {
+  if (!obs || obs->count == 0 || !obs->box_distance) return INFINITY;
+  return obs->box_distance(obs->ctx, lo, hi) - inflate;
+}
+
+}  // namespace cavern::filters
+
+#endif

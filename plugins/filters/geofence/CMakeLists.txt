@@ -1,0 +1,1 @@
+cavern_add_plugin(NAME geofence KIND filter SOURCES plugin.cpp)
