@@ -26,7 +26,7 @@ include(CavernDeps)
 include(CavernPlugin)
 include(GNUInstallDirs)
 
-set(CAVERN_PLUGIN_DIR ${CMAKE_BINARY_DIR}/plugins)
+set(CAVERN_PLUGIN_DIR ${CMAKE_BINARY_DIR}/lib/cavern/plugins)
 set(CAVERN_INSTALL_PLUGIN_DIR ${CMAKE_INSTALL_LIBDIR}/cavern/plugins)
 
 add_subdirectory(engine)

@@ -18,8 +18,11 @@ function(cavern_add_test)
     CAVERN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CAVERN_TEST_PLUGIN_DIR="${CAVERN_PLUGIN_DIR}"
     CAVERN_FIXTURE_DIR="${CMAKE_BINARY_DIR}/tests/fixtures" CAVERN_BIN="$<TARGET_FILE:cavern>")
   add_dependencies(${T_NAME} cavern cavern_all_plugins)
-  gtest_discover_tests(${T_NAME} DISCOVERY_TIMEOUT 60
-                       PROPERTIES LABELS "${T_LABELS}" ENVIRONMENT "CAVERN_PLUGIN_PATH=")
+  set(_props ENVIRONMENT "CAVERN_PLUGIN_PATH=")
+  if(T_LABELS)
+    list(APPEND _props LABELS "${T_LABELS}")
+  endif()
+  gtest_discover_tests(${T_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES ${_props})
 endfunction()
 
 # All plugins as one target so tests can depend on them.

@@ -18,8 +18,9 @@ struct ScenarioArgs {
   int seed = -1;
   void add(CLI::App* sub) {
     sub->add_option("scenario", file, "scenario JSON file")->required();
-    sub->add_option("--set", sets, "override one value: /json/pointer=VALUE (VALUE is JSON if it "
-                                   "parses, else a string); repeatable");
+    sub->add_option("--set", sets,
+                    "override one value: /json/pointer=VALUE (VALUE is JSON if it "
+                    "parses, else a string); repeatable");
     sub->add_option("--seed", seed, "override the scenario's seed")->check(CLI::NonNegativeNumber);
   }
   Scenario load() const {
@@ -48,12 +49,12 @@ class RunCommand : public Command {
     if (!quiet_) {
       const Json& s = r.summary;
       auto show = [&](const char* k) { return s[k].is_null() ? std::string("null") : s[k].dump(); };
-      std::printf("%s: sim %.1f s in %.2f s (rtf %.1f), collided=%s, min_clearance_m=%s, "
-                  "mean_speed_mps=%.3f, max_speed_mps=%.3f\n",
-                  sc.name.c_str(), s["sim_time_s"].get<double>(), s["wall_time_s"].get<double>(),
-                  s["rtf"].get<double>(), show("collided").c_str(),
-                  show("min_clearance_m").c_str(), s["mean_speed_mps"].get<double>(),
-                  s["max_speed_mps"].get<double>());
+      std::printf(
+          "%s: sim %.1f s in %.2f s (rtf %.1f), collided=%s, min_clearance_m=%s, "
+          "mean_speed_mps=%.3f, max_speed_mps=%.3f\n",
+          sc.name.c_str(), s["sim_time_s"].get<double>(), s["wall_time_s"].get<double>(),
+          s["rtf"].get<double>(), show("collided").c_str(), show("min_clearance_m").c_str(),
+          s["mean_speed_mps"].get<double>(), s["max_speed_mps"].get<double>());
       std::printf("results: %s/summary.json\n", r.out_dir.c_str());
     }
     return 0;
@@ -127,7 +128,8 @@ class PluginsCommand : public Command {
           continue;
         }
         for (const auto& e : params) {
-          std::string def = e.value("required", false) ? "required" : "default " + e["default"].dump();
+          std::string def =
+              e.value("required", false) ? "required" : "default " + e["default"].dump();
           std::string unit = e.value("unit", "");
           std::printf("    %-22s %-10s %s; %s. %s\n", e.value("key", "").c_str(),
                       unit.empty() ? "" : ("[" + unit + "]").c_str(), e.value("type", "").c_str(),

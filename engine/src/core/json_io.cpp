@@ -5,6 +5,8 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -53,10 +55,37 @@ size_t too_deep_at(const std::string& text) {
   return std::string::npos;
 }
 
+// The first number token (outside strings) that overflows a double, or npos.
+size_t overflow_at(const std::string& text) {
+  bool in_string = false, escape = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    char c = text[i];
+    if (in_string) {
+      if (escape)
+        escape = false;
+      else if (c == '\\')
+        escape = true;
+      else if (c == '"')
+        in_string = false;
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+    } else if (c == '-' || (c >= '0' && c <= '9')) {
+      size_t j = i;
+      while (j < text.size() && std::strchr("+-0123456789.eE", text[j])) ++j;
+      double v = std::strtod(text.substr(i, j - i).c_str(), nullptr);
+      if (!std::isfinite(v)) return i;
+      i = j - 1;
+    }
+  }
+  return std::string::npos;
+}
+
 void check_finite(const Json& j, const std::string& ptr, const std::string& file) {
   if (j.is_number_float() && !std::isfinite(j.get<double>()))
-    throw InputError(located(file, ptr.empty() ? "/" : ptr,
-                             "number out of range (expected a finite double)"));
+    throw InputError(
+        located(file, ptr.empty() ? "/" : ptr, "number out of range (expected a finite double)"));
   if (j.is_object()) {
     for (auto it = j.begin(); it != j.end(); ++it) {
       std::string key = it.key();
@@ -89,6 +118,12 @@ Json parse_json_text(const std::string& text, const std::string& file) {
     std::string reason = pos == std::string::npos ? what : what.substr(pos + 2);
     size_t off = e.byte > 0 ? e.byte - 1 : 0;
     throw InputError(located(file, line_col(text, off), "not valid JSON: " + reason));
+  } catch (const nlohmann::json::out_of_range& e) {
+    size_t at = overflow_at(text);
+    if (at != std::string::npos)
+      throw InputError(
+          located(file, line_col(text, at), "number out of range (expected a finite double)"));
+    throw InputError(located(file, "", std::string("not valid JSON: ") + e.what()));
   } catch (const nlohmann::json::exception& e) {
     throw InputError(located(file, "", std::string("not valid JSON: ") + e.what()));
   }
@@ -107,8 +142,7 @@ Json read_json_file(const std::string& path) {
 void set_pointer(Json& doc, const std::string& assignment, const std::string& file) {
   auto eq = assignment.find('=');
   if (eq == std::string::npos || assignment.empty() || assignment[0] != '/')
-    throw InputError(located(file, "--set " + assignment,
-                             "expected /json/pointer=VALUE"));
+    throw InputError(located(file, "--set " + assignment, "expected /json/pointer=VALUE"));
   std::string ptr = assignment.substr(0, eq);
   std::string value_text = assignment.substr(eq + 1);
   Json value;

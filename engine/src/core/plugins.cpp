@@ -71,8 +71,8 @@ bool check_vtable(const cavern_descriptor* d, std::string* why) {
     }
   }
   if (got != want) {
-    *why = std::string(kind_name(d->kind)) + " vtable size " + std::to_string(got) +
-           ", expected " + std::to_string(want);
+    *why = std::string(kind_name(d->kind)) + " vtable size " + std::to_string(got) + ", expected " +
+           std::to_string(want);
     return false;
   }
   if (!hooks) {
@@ -166,10 +166,13 @@ std::vector<std::string> PluginRegistry::default_dirs() {
   fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
     fs::path bin = exe.parent_path();
-    // Build tree: build/bin/cavern -> build/plugins; install: bin/ -> lib/cavern/plugins.
-    for (fs::path p : {bin.parent_path() / "plugins", bin.parent_path() / "lib" / "cavern" / "plugins"})
-      if (fs::is_directory(p, ec)) dirs.push_back(p.lexically_normal().string());
+    // The same layout in the build tree and an install: bin/cavern, lib/cavern/plugins/.
+    fs::path p = bin.parent_path() / "lib" / "cavern" / "plugins";
+    if (fs::is_directory(p, ec)) dirs.push_back(p.lexically_normal().string());
   }
+#ifdef CAVERN_INSTALL_PLUGIN_DIR
+  if (fs::is_directory(CAVERN_INSTALL_PLUGIN_DIR, ec)) dirs.push_back(CAVERN_INSTALL_PLUGIN_DIR);
+#endif
 #ifdef CAVERN_BUILD_PLUGIN_DIR
   if (fs::is_directory(CAVERN_BUILD_PLUGIN_DIR, ec)) dirs.push_back(CAVERN_BUILD_PLUGIN_DIR);
 #endif
@@ -246,8 +249,10 @@ PluginInstance PluginRegistry::create(uint32_t kind, const std::string& name, co
   if (!self) {
     std::string e = err[0] ? err : "create failed with no reason";
     // Plugin messages start with a pointer relative to the params object: make it absolute.
-    if (!e.empty() && e[0] == '/') e = params_ptr + e;
-    else e = params_ptr + ": " + e;
+    if (!e.empty() && e[0] == '/')
+      e = params_ptr + e;
+    else
+      e = params_ptr + ": " + e;
     throw InputError(located(file, "", e));
   }
   return PluginInstance(lib, self);

@@ -77,8 +77,7 @@ const ParamTable<DisturbanceConfig>& disturbance_table() {
              non_negative()),
       number("correlation_s", &DisturbanceConfig::correlation_s, "s",
              "bounded_random: time constant", positive()),
-      vector("direction", &DisturbanceConfig::direction, "", "constant/steps: force direction",
-             3),
+      vector("direction", &DisturbanceConfig::direction, "", "constant/steps: force direction", 3),
       number("period_s", &DisturbanceConfig::period_s, "s", "steps: half period", positive())};
   return t;
 }
@@ -168,9 +167,10 @@ class Parser {
     sc.file = file_;
     sc.dir = dir_;
     const Json& d = doc_;
-    only_keys(d, "", {"name", "description", "seed", "duration_s", "timing", "world", "vehicle",
-                      "sensors", "uncertainty", "planner", "filters", "backup", "stop", "output",
-                      "plugin_path", "variant"});
+    only_keys(d, "",
+              {"name", "description", "seed", "duration_s", "timing", "world", "vehicle", "sensors",
+               "uncertainty", "planner", "filters", "backup", "stop", "output", "plugin_path",
+               "variant"});
     auto str = [&](const char* k, bool required) -> std::string {
       const Json* j = child(d, k);
       if (!j) {
@@ -317,14 +317,16 @@ Json Scenario::resolved() const {
   if (world.present) {
     Json w;
     if (!world.mesh.empty()) w["mesh"] = world.mesh;
-    if (!world.cave_preset.empty()) w["cave"] = {{"preset", world.cave_preset}, {"seed", world.cave_seed}};
+    if (!world.cave_preset.empty())
+      w["cave"] = {{"preset", world.cave_preset}, {"seed", world.cave_seed}};
     w["transform"] = {
         {"translation", world.translation}, {"rpy_deg", world.rpy_deg}, {"scale", world.scale}};
     w["start"] = {{"position", world.start_position}, {"yaw_deg", world.start_yaw_deg}};
     if (!world.free_grid.empty()) w["free_grid"] = world.free_grid;
     j["world"] = w;
   } else {
-    j["world"] = {{"start", {{"position", world.start_position}, {"yaw_deg", world.start_yaw_deg}}}};
+    j["world"] = {
+        {"start", {{"position", world.start_position}, {"yaw_deg", world.start_yaw_deg}}}};
   }
   j["vehicle"] = plugin_json(vehicle);
   if (lidar) j["sensors"] = {{"lidar", *lidar}};

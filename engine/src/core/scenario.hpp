@@ -23,7 +23,7 @@ struct TimingConfig {
 
 struct WorldConfig {
   bool present = false;
-  std::string mesh;  // absolute path; empty when the world is a generated cave
+  std::string mesh;         // absolute path; empty when the world is a generated cave
   std::string cave_preset;  // "cave": {"preset", "seed"}: generated and cached on first use
   int cave_seed = 1;
   std::vector<double> translation{0, 0, 0};
@@ -43,11 +43,11 @@ struct EstimateBound {
 };
 
 struct DisturbanceConfig {
-  std::string model = "none";  // none | bounded_random | constant | steps
-  double max_force_n = 0.0;     // per-axis bound |d_i| <= max_force_n (N)
-  double correlation_s = 0.5;   // bounded_random: time constant
+  std::string model = "none";              // none | bounded_random | constant | steps
+  double max_force_n = 0.0;                // per-axis bound |d_i| <= max_force_n (N)
+  double correlation_s = 0.5;              // bounded_random: time constant
   std::vector<double> direction{1, 0, 0};  // constant/steps: direction of the force
-  double period_s = 2.0;        // steps: on for period_s, off for period_s
+  double period_s = 2.0;                   // steps: on for period_s, off for period_s
 };
 
 struct StopConfig {

@@ -4,7 +4,8 @@
 
 namespace cavern {
 std::unique_ptr<Sensing> make_sensing(const Scenario& sc, double, int) {
-  if (sc.world.present) throw InputError(located(sc.file, "/world", "worlds are not supported yet"));
+  if (sc.world.present)
+    throw InputError(located(sc.file, "/world", "worlds are not supported yet"));
   return make_null_sensing();
 }
 }  // namespace cavern

@@ -1,8 +1,9 @@
 // The sensing of a scenario without a world: no LIDAR, no obstacles, no monitor.
+#include "core/sensing_null.hpp"
+
 #include <cmath>
 
 #include "core/sensing.hpp"
-#include "core/sensing_null.hpp"
 
 namespace cavern {
 namespace {

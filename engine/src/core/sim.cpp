@@ -128,15 +128,14 @@ std::unique_ptr<PluginSet> make_plugin_set(const Scenario& sc, const PluginRegis
   const auto* vvt = ps->plant.vtable<cavern_vehicle_vtable>();
   cavern_vehicle_info& info = ps->info;
   if (vvt->info(ps->plant.self(), &info) != 0)
-    throw RuntimeError("vehicle " + sc.vehicle.plugin + ": info failed: " +
-                       ps->plant.last_error());
+    throw RuntimeError("vehicle " + sc.vehicle.plugin + ": info failed: " + ps->plant.last_error());
   if (info.state_dim < 6 || info.state_dim > CAVERN_MAX_STATE || info.input_dim < 1 ||
       info.input_dim > CAVERN_MAX_INPUT || !(info.collision_radius_m > 0) || !(info.mass_kg > 0))
     throw RuntimeError("vehicle " + sc.vehicle.plugin + ": info out of range (state_dim " +
                        std::to_string(info.state_dim) + ", input_dim " +
                        std::to_string(info.input_dim) + ")");
-  ps->backup = reg.create(CAVERN_KIND_BACKUP, sc.backup.plugin, sc.backup.params, nullptr,
-                          sc.file, "/backup");
+  ps->backup = reg.create(CAVERN_KIND_BACKUP, sc.backup.plugin, sc.backup.params, nullptr, sc.file,
+                          "/backup");
   hc.host.struct_size = sizeof(cavern_host);
   hc.host.vehicle = {ps->plant.self(), vvt};
   hc.host.backup = {ps->backup.self(), ps->backup.vtable<cavern_backup_vtable>()};
@@ -210,8 +209,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
     const double pos[3] = {p[0], p[1], p[2]};
     if (vvt->hover_state(plant.self(), pos, sc.world.start_yaw_deg * kDeg, x) != 0 ||
         !all_finite(x, n))
-      throw RuntimeError("vehicle " + sc.vehicle.plugin + ": hover_state failed: " +
-                         plant.last_error());
+      throw RuntimeError("vehicle " + sc.vehicle.plugin +
+                         ": hover_state failed: " + plant.last_error());
   }
   const int att = find_triple(info, {"roll", "pitch", "yaw"});
   const int rate = find_triple(info, {"wx", "wy", "wz"});
@@ -273,22 +272,22 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   {
     std::vector<std::string> cols = {"t", "x", "y", "z", "vx", "vy", "vz", "speed"};
     if (att >= 0) cols.insert(cols.end(), {"roll", "pitch", "yaw"});
-    cols.insert(cols.end(), {"vdes_x", "vdes_y", "vdes_z", "vdes_yawrate", "vdes_speed",
-                             "vsafe_x", "vsafe_y", "vsafe_z", "vsafe_yawrate", "vsafe_speed",
-                             "dist_x", "dist_y", "dist_z", "h_T", "lambda", "backup_active",
-                             "cloud_dist_m", "clearance_m", "collided"});
+    cols.insert(cols.end(),
+                {"vdes_x", "vdes_y", "vdes_z", "vdes_yawrate", "vdes_speed", "vsafe_x", "vsafe_y",
+                 "vsafe_z", "vsafe_yawrate", "vsafe_speed", "dist_x", "dist_y", "dist_z", "h_T",
+                 "lambda", "backup_active", "cloud_dist_m", "clearance_m", "collided"});
     ts.header(cols);
   }
   std::ostringstream timing_csv;
   timing_csv << "t,filter_us\n";
 
   // RK4 on the plant with the input and disturbance held over the step.
-  double k1[CAVERN_MAX_STATE], k2[CAVERN_MAX_STATE], k3[CAVERN_MAX_STATE],
-      k4[CAVERN_MAX_STATE], tmp[CAVERN_MAX_STATE];
+  double k1[CAVERN_MAX_STATE], k2[CAVERN_MAX_STATE], k3[CAVERN_MAX_STATE], k4[CAVERN_MAX_STATE],
+      tmp[CAVERN_MAX_STATE];
   auto f = [&](const double* xs, double* out) {
     if (vvt->dynamics(plant.self(), xs, u, d, out) != 0)
-      throw RuntimeError("vehicle " + sc.vehicle.plugin + ": dynamics failed: " +
-                         plant.last_error());
+      throw RuntimeError("vehicle " + sc.vehicle.plugin +
+                         ": dynamics failed: " + plant.last_error());
   };
   auto rk4 = [&]() {
     f(x, k1);
@@ -304,8 +303,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   auto kin = [&](const double* xs) {
     cavern_kinematics k{};
     if (vvt->kinematics(plant.self(), xs, &k) != 0)
-      throw RuntimeError("vehicle " + sc.vehicle.plugin + ": kinematics failed: " +
-                         plant.last_error());
+      throw RuntimeError("vehicle " + sc.vehicle.plugin +
+                         ": kinematics failed: " + plant.last_error());
     return k;
   };
   auto backup_cmd = [&](const cavern_kinematics& k, double* out) {
@@ -394,8 +393,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
           for (uint32_t k = 0; k < std::min(fout.traj_count, fout.traj_capacity); ++k) {
             const auto& s = traj[k];
             traj_csv << tick << ',' << format_double(t) << ',' << k << ',' << format_double(s.t);
-            for (double v : {s.position[0], s.position[1], s.position[2], s.box_lo[0],
-                             s.box_lo[1], s.box_lo[2], s.box_hi[0], s.box_hi[1], s.box_hi[2], s.h})
+            for (double v : {s.position[0], s.position[1], s.position[2], s.box_lo[0], s.box_lo[1],
+                             s.box_lo[2], s.box_hi[0], s.box_hi[1], s.box_hi[2], s.h})
               traj_csv << ',' << format_double(v);
             traj_csv << '\n';
           }
@@ -406,7 +405,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       filter_us.push_back(us);
       timing_csv << format_double(t) << ',' << format_double(std::round(us * 1000) / 1000) << '\n';
       cpu_filters += process_cpu_s() - c1;
-      if (std::isfinite(h_T)) min_barrier = std::isnan(min_barrier) ? h_T : std::min(min_barrier, h_T);
+      if (std::isfinite(h_T))
+        min_barrier = std::isnan(min_barrier) ? h_T : std::min(min_barrier, h_T);
       if (std::isfinite(lambda)) {
         sum_interv += 1.0 - std::clamp(lambda, 0.0, 1.0);
         ++n_interv;
@@ -454,8 +454,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
     rk4();
     cpu_physics += process_cpu_s() - c0;
     if (!all_finite(x, n))
-      throw RuntimeError("vehicle " + sc.vehicle.plugin + " produced a non-finite state at t=" +
-                         format_double(t + dt));
+      throw RuntimeError("vehicle " + sc.vehicle.plugin +
+                         " produced a non-finite state at t=" + format_double(t + dt));
     const double sp = norm3(x + 3);
     max_speed = std::max(max_speed, sp);
     dist_flown += std::hypot(x[0] - prev_pos[0], x[1] - prev_pos[1], x[2] - prev_pos[2]);
@@ -506,7 +506,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   cpu_io += process_cpu_s() - io0;
 
   MonitorStats ms = sensing->monitor();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   Json s;
   s["scenario"] = sc.name;
   s["variant"] = sc.variant.empty() ? Json() : Json(sc.variant);
@@ -524,9 +525,10 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   s["mean_desired_speed_mps"] = n_log ? sum_des / static_cast<double>(n_log) : 0.0;
   s["mean_speed_mps"] = n_log ? sum_speed / static_cast<double>(n_log) : 0.0;
   s["max_speed_mps"] = max_speed;
-  s["intervention_mean"] =
-      n_interv ? Json(sum_interv / static_cast<double>(n_interv)) : Json(filters.empty() ? 0.0 : kNaN);
-  if (s["intervention_mean"].is_number_float() && !std::isfinite(s["intervention_mean"].get<double>()))
+  s["intervention_mean"] = n_interv ? Json(sum_interv / static_cast<double>(n_interv))
+                                    : Json(filters.empty() ? 0.0 : kNaN);
+  if (s["intervention_mean"].is_number_float() &&
+      !std::isfinite(s["intervention_mean"].get<double>()))
     s["intervention_mean"] = nullptr;
   s["coverage"] = nullptr;
   s["explored_time_s"] = nullptr;
@@ -534,25 +536,27 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   s["plugin_faults"] = faults;
   s["plugin_fault_messages"] = fault_msgs;
   s["planner_done"] = planner_done;
+  if (pvt->diagnostics) {
+    const char* diag = pvt->diagnostics(planner.self());
+    Json dj = diag ? Json::parse(diag, nullptr, false) : Json();
+    if (!dj.is_discarded() && !dj.is_null()) s["planner"] = dj;
+  }
   s["final_position"] = {x[0], x[1], x[2]};
   s["scans"] = sensing->scans();
   s["scans_saved"] = scans_saved;
   s["monitor_exact_queries"] = ms.enabled ? Json(ms.exact_queries) : Json();
   s["world_triangles"] = sensing->triangles();
   const double cpu_total = process_cpu_s() - cpu_start;
-  s["cpu_s"] = {{"physics", cpu_physics},
-                {"lidar", sensing->cpu_lidar_s()},
-                {"mapping", 0.0},
-                {"planner", cpu_planner},
-                {"filters", cpu_filters},
-                {"monitor", sensing->cpu_monitor_s()},
-                {"io", cpu_io},
-                {"total", cpu_total}};
-  s["filter_call_us"] = {{"p50", num_or_null(percentile(filter_us, 0.5))},
-                         {"p99", num_or_null(percentile(filter_us, 0.99))},
-                         {"max", num_or_null(filter_us.empty() ? kNaN
-                                                               : *std::max_element(filter_us.begin(),
-                                                                                   filter_us.end()))}};
+  s["cpu_s"] = {{"physics", cpu_physics}, {"lidar", sensing->cpu_lidar_s()},
+                {"mapping", 0.0},         {"planner", cpu_planner},
+                {"filters", cpu_filters}, {"monitor", sensing->cpu_monitor_s()},
+                {"io", cpu_io},           {"total", cpu_total}};
+  s["filter_call_us"] = {
+      {"p50", num_or_null(percentile(filter_us, 0.5))},
+      {"p99", num_or_null(percentile(filter_us, 0.99))},
+      {"max",
+       num_or_null(filter_us.empty() ? kNaN
+                                     : *std::max_element(filter_us.begin(), filter_us.end()))}};
   write_file_atomic((work_dir / "summary.json").string(), s.dump(2) + "\n");
 
   // Replace any earlier folder of the same name, then move the finished one into place.

@@ -1,0 +1,1 @@
+cavern_add_plugin(NAME waypoints KIND planner SOURCES plugin.cpp)

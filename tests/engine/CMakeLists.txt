@@ -1,0 +1,3 @@
+cavern_add_test(NAME engine_tests SOURCES
+  plugin_loader_test.cpp scenario_validation_test.cpp run_test.cpp json_io_test.cpp)
+add_dependencies(engine_tests cavern_fixtures)

@@ -1,0 +1,117 @@
+// The handshake through the real dlopen path, with deliberately broken fixture libraries.
+#include <gtest/gtest.h>
+
+#include "core/errors.hpp"
+#include "core/plugins.hpp"
+#include "test_util.hpp"
+
+namespace cavern {
+namespace {
+
+std::string fixture(const std::string& name) {
+  return std::string(CAVERN_FIXTURE_DIR) + "/" + name + ".so";
+}
+
+struct Rejection {
+  const char* fixture;
+  const char* expected;  // substring of the reason
+};
+
+class RejectTest : public ::testing::TestWithParam<Rejection> {};
+
+TEST_P(RejectTest, ReasonNamesFileAndWhatDiffered) {
+  std::string why;
+  auto lib = open_plugin(fixture(GetParam().fixture), &why);
+  EXPECT_FALSE(lib.has_value());
+  EXPECT_NE(why.find(fixture(GetParam().fixture) + ": "), std::string::npos) << why;
+  EXPECT_NE(why.find(GetParam().expected), std::string::npos) << why;
+  EXPECT_EQ(why.find('\n'), std::string::npos) << "one line: " << why;
+}
+
+INSTANTIATE_TEST_SUITE_P(Fixtures, RejectTest,
+                         ::testing::Values(Rejection{"bad_abi", "ABI version 99, expected 1"},
+                                           Rejection{"bad_size", "descriptor size"},
+                                           Rejection{"bad_kind", "unknown plugin kind 9"},
+                                           Rejection{"no_name", "descriptor has no name"},
+                                           Rejection{"bad_vtable", "filter vtable size"},
+                                           Rejection{"null_descriptor", "returned no descriptor"},
+                                           Rejection{"no_entry",
+                                                     "no entry symbol 'cavern_plugin_entry'"},
+                                           Rejection{"garbage", "cannot load"},
+                                           Rejection{"does_not_exist", "cannot load"}),
+                         [](const auto& p) { return std::string(p.param.fixture); });
+
+TEST(PluginLoader, AcceptsAWellFormedLibrary) {
+  std::string why;
+  auto lib = open_plugin(fixture("good_raw"), &why);
+  ASSERT_TRUE(lib.has_value()) << why;
+  EXPECT_EQ(lib->name(), "good_raw");
+  EXPECT_EQ(lib->kind(), CAVERN_KIND_FILTER);
+}
+
+TEST(PluginLoader, HandleOutlivesTheRegistry) {
+  PluginInstance inst;
+  {
+    PluginRegistry reg({CAVERN_FIXTURE_DIR});
+    inst =
+        reg.create(CAVERN_KIND_FILTER, "good_raw", Json::object(), nullptr, "s.json", "/filters/0");
+  }
+  // The library is still mapped: calling into it works after the registry is gone.
+  cavern_filter_input in{};
+  double v[4] = {1, 2, 3, 4};
+  in.v_in = v;
+  cavern_filter_output out{};
+  ASSERT_EQ(inst.vtable<cavern_filter_vtable>()->filter(inst.self(), &in, &out), 0);
+  EXPECT_EQ(out.v_safe[2], 3);
+}
+
+TEST(PluginLoader, RegistryListsRejectionsAndFindsByKindAndName) {
+  PluginRegistry reg({CAVERN_FIXTURE_DIR});
+  EXPECT_GE(reg.rejected().size(), 8u);
+  EXPECT_NO_THROW(reg.find(CAVERN_KIND_FILTER, "good_raw", "x"));
+  try {
+    reg.find(CAVERN_KIND_VEHICLE, "good_raw", "s.json: /vehicle/plugin");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(
+                  "s.json: /vehicle/plugin: no vehicle plugin named 'good_raw' (available: ", 0),
+              0u)
+        << e.what();
+  }
+}
+
+TEST(PluginLoader, CreateThatThrowsBecomesAnErrorWithThePointer) {
+  PluginRegistry reg({CAVERN_FIXTURE_DIR});
+  try {
+    reg.create(CAVERN_KIND_FILTER, "create_throws", Json::object(), nullptr, "s.json",
+               "/filters/1");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "s.json: /filters/1/params/gain: this fixture always refuses to be created");
+  }
+}
+
+TEST(PluginLoader, ParamsAreValidatedByThePlugin) {
+  PluginRegistry reg({CAVERN_FIXTURE_DIR});
+  try {
+    reg.create(CAVERN_KIND_FILTER, "filter_nan", Json{{"after_s", "soon"}}, nullptr, "s.json",
+               "/filters/0");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "s.json: /filters/0/params/after_s: expected a number, got a string");
+  }
+  try {
+    reg.create(CAVERN_KIND_FILTER, "filter_nan", Json{{"nope", 1}}, nullptr, "s.json",
+               "/filters/0");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("s.json: /filters/0/params/nope: unknown key"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace cavern

@@ -1,0 +1,230 @@
+// End-to-end runs through the `cavern` command: outputs, determinism, bounds, plugin faults.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/random.hpp"
+#include "test_util.hpp"
+
+namespace cavern::test {
+namespace {
+
+using Json = nlohmann::json;
+
+const std::vector<std::string> kSummaryKeys = {"scenario",
+                                               "variant",
+                                               "seed",
+                                               "cavern_version",
+                                               "sim_time_s",
+                                               "wall_time_s",
+                                               "rtf",
+                                               "collided",
+                                               "collisions",
+                                               "first_collision_t",
+                                               "min_clearance_m",
+                                               "min_cloud_distance_m",
+                                               "min_barrier",
+                                               "mean_desired_speed_mps",
+                                               "mean_speed_mps",
+                                               "max_speed_mps",
+                                               "intervention_mean",
+                                               "coverage",
+                                               "explored_time_s",
+                                               "distance_flown_m",
+                                               "plugin_faults",
+                                               "cpu_s",
+                                               "filter_call_us"};
+
+Json read_json(const std::string& path) { return Json::parse(read_text(path)); }
+
+// The columns of a CSV file by header name.
+std::map<std::string, std::vector<double>> read_csv(const std::string& path) {
+  std::istringstream in(read_text(path));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream hs(line);
+  for (std::string c; std::getline(hs, c, ',');) names.push_back(c);
+  std::map<std::string, std::vector<double>> cols;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    size_t i = 0;
+    for (std::string c; std::getline(ls, c, ',') && i < names.size(); ++i)
+      cols[names[i]].push_back(std::strtod(c.c_str(), nullptr));
+  }
+  return cols;
+}
+
+Json point_mass_scenario() {
+  return Json::parse(R"({
+    "name": "pm", "seed": 3, "duration_s": 20,
+    "vehicle": {"plugin": "point_mass", "params": {}},
+    "planner": {"plugin": "constant_velocity", "params": {"velocity_mps": [1, 0.5, 0]}},
+    "filters": [{"plugin": "passthrough", "params": {}}],
+    "uncertainty": {"estimate_bound": {"position_m": 0.05, "velocity_mps": 0.05},
+                    "disturbance": {"model": "bounded_random", "max_force_n": 1.0,
+                                    "correlation_s": 0.5}}
+  })");
+}
+
+CliResult run_json(const TempDir& dir, const Json& sc, const std::string& out,
+                   const std::string& extra = "") {
+  const std::string file = dir / (out + ".json");
+  write_text(file, sc.dump(2));
+  return run_cavern("run --quiet '" + file + "' --out '" + (dir / out) + "' " + extra);
+}
+
+TEST(Run, HoverScenarioWritesEveryDesignKey) {
+  TempDir dir;
+  CliResult r = run_cavern("run --quiet '" + source_path("scenarios/hover.json") + "' --out '" +
+                           (dir / "hover") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  Json s = read_json(dir / "hover/summary.json");
+  for (const auto& k : kSummaryKeys) EXPECT_TRUE(s.contains(k)) << "missing summary key " << k;
+  for (const char* k : {"physics", "lidar", "mapping", "planner", "filters", "monitor", "io"})
+    EXPECT_TRUE(s["cpu_s"].contains(k)) << k;
+  for (const char* k : {"p50", "p99", "max"}) EXPECT_TRUE(s["filter_call_us"].contains(k)) << k;
+  EXPECT_EQ(s["scenario"], "hover");
+  EXPECT_NEAR(s["sim_time_s"].get<double>(), 10.0, 1e-9);
+  EXPECT_LT(s["max_speed_mps"].get<double>(), 0.05) << "hover with the disturbance off";
+  EXPECT_TRUE(fs::exists(dir / "hover/timeseries.csv"));
+  EXPECT_TRUE(fs::exists(dir / "hover/scenario.json"));
+  // The resolved scenario is complete: it names every section with its effective values.
+  Json resolved = read_json(dir / "hover/scenario.json");
+  for (const char* k :
+       {"timing", "vehicle", "planner", "filters", "backup", "uncertainty", "stop", "output"})
+    EXPECT_TRUE(resolved.contains(k)) << k;
+  // No temporary or partial file is left anywhere.
+  for (const auto& e : fs::recursive_directory_iterator(dir.path()))
+    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+TEST(Run, WaypointSquareAtThreeMetresPerSecond) {
+  TempDir dir;
+  CliResult r = run_cavern("run --quiet '" + source_path("scenarios/waypoints_quadrotor.json") +
+                           "' --out '" + (dir / "wp") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  Json s = read_json(dir / "wp/summary.json");
+  ASSERT_TRUE(s.contains("planner"));
+  EXPECT_EQ(s["planner"]["reached"], s["planner"]["total"]);
+  EXPECT_GE(s["planner"]["total"].get<int>(), 4);
+  for (double e : s["planner"]["reach_errors_m"]) EXPECT_LE(e, 0.5);
+  EXPECT_GT(s["max_speed_mps"].get<double>(), 2.5);
+  EXPECT_LT(s["max_speed_mps"].get<double>(), 3.6);
+  EXPECT_TRUE(s["planner_done"].get<bool>());
+}
+
+TEST(Run, SameSeedGivesIdenticalBytes) {
+  TempDir dir;
+  Json sc = point_mass_scenario();
+  sc["duration_s"] = 5;
+  ASSERT_EQ(run_json(dir, sc, "a").code, 0);
+  ASSERT_EQ(run_json(dir, sc, "b", "--threads 1").code, 0);
+  for (const char* f : {"timeseries.csv", "scenario.json"})
+    EXPECT_EQ(read_text(dir / "a/" + f), read_text(dir / "b/" + f)) << f;
+  Json sa = read_json(dir / "a/summary.json"), sb = read_json(dir / "b/summary.json");
+  for (const char* k : {"wall_time_s", "rtf", "cpu_s", "filter_call_us"}) {
+    sa.erase(k);
+    sb.erase(k);
+  }
+  EXPECT_EQ(sa.dump(), sb.dump());
+}
+
+TEST(Run, AnotherSeedChangesTheDisturbance) {
+  TempDir dir;
+  Json sc = point_mass_scenario();
+  sc["duration_s"] = 3;
+  ASSERT_EQ(run_json(dir, sc, "a").code, 0);
+  ASSERT_EQ(run_json(dir, sc, "b", "--seed 4").code, 0);
+  auto a = read_csv(dir / "a/timeseries.csv"), b = read_csv(dir / "b/timeseries.csv");
+  ASSERT_EQ(a["dist_x"].size(), b["dist_x"].size());
+  EXPECT_NE(a["dist_x"], b["dist_x"]);
+}
+
+TEST(Run, DisturbanceStaysInsideItsBoundOverALongRun) {
+  TempDir dir;
+  Json sc = point_mass_scenario();
+  sc["duration_s"] = 300;
+  sc["output"] = {{"log_rate_hz", 1000}};
+  sc["uncertainty"]["disturbance"]["correlation_s"] = 0.05;  // many excursions to the bound
+  ASSERT_EQ(run_json(dir, sc, "long").code, 0);
+  auto c = read_csv(dir / "long/timeseries.csv");
+  double peak = 0;
+  for (const char* k : {"dist_x", "dist_y", "dist_z"})
+    for (double v : c[k]) {
+      EXPECT_LE(std::fabs(v), 1.0);
+      peak = std::max(peak, std::fabs(v));
+    }
+  EXPECT_GT(peak, 0.9) << "the process should explore its whole range";
+}
+
+TEST(BoundedProcess, NeverLeavesItsBound) {
+  Rng rng(7);
+  BoundedProcess p(0.05, 0.01, 0.01);
+  double peak = 0;
+  for (int i = 0; i < 1000000; ++i) {
+    double v = p.step(rng);
+    ASSERT_LE(std::fabs(v), 0.05);
+    peak = std::max(peak, std::fabs(v));
+  }
+  EXPECT_GT(peak, 0.049);
+}
+
+TEST(Rng, StreamsAreIndependentOfEachOther) {
+  // Each source has its own stream: drawing from one does not shift another.
+  Rng a1(stream_seed(1, "disturbance")), b1(stream_seed(1, "estimate"));
+  Rng a2(stream_seed(1, "disturbance"));
+  for (int i = 0; i < 100; ++i) b1.next();
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(a1.next(), a2.next());
+}
+
+struct FaultCase {
+  const char* fixture;
+  const char* message;
+};
+class FilterFault : public ::testing::TestWithParam<FaultCase> {};
+
+TEST_P(FilterFault, IsCountedAndFallsBackToTheBackup) {
+  TempDir dir;
+  Json sc = point_mass_scenario();
+  sc["duration_s"] = 2;
+  sc["plugin_path"] = {CAVERN_FIXTURE_DIR};
+  sc["filters"] = {{{"plugin", GetParam().fixture}, {"params", {{"after_s", 1.0}}}}};
+  CliResult r = run_json(dir, sc, "f");
+  ASSERT_EQ(r.code, 0) << r.err;
+  Json s = read_json(dir / "f/summary.json");
+  EXPECT_EQ(s["plugin_faults"].get<int>(), 100) << "every control tick after 1 s";
+  EXPECT_NE(s["plugin_fault_messages"][0].get<std::string>().find(GetParam().message),
+            std::string::npos)
+      << s["plugin_fault_messages"][0];
+  // The backup (stop and hover) took over: the vehicle slows down.
+  auto c = read_csv(dir / "f/timeseries.csv");
+  EXPECT_LT(c["speed"].back(), 0.3);
+  EXPECT_EQ(c["vsafe_speed"].back(), 0.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Fixtures, FilterFault,
+                         ::testing::Values(FaultCase{"filter_nan", "non-finite output"},
+                                           FaultCase{"filter_throws", "fixture failure"}),
+                         [](const auto& p) { return std::string(p.param.fixture); });
+
+TEST(Plugins, CommandListsTheShippedPluginsWithParams) {
+  CliResult r = run_cavern("plugins --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  Json j = Json::parse(r.out);
+  std::set<std::string> names;
+  for (const auto& p : j["plugins"]) {
+    names.insert(p["kind"].get<std::string>() + "/" + p["name"].get<std::string>());
+    EXPECT_TRUE(p["params"].is_array());
+    for (const auto& e : p["params"])
+      for (const char* k : {"key", "type", "unit", "default", "required", "doc"})
+        EXPECT_TRUE(e.contains(k)) << p["name"] << " param lacks " << k;
+  }
+  for (const char* want : {"vehicle/quadrotor16", "vehicle/point_mass", "backup/stop_hover",
+                           "planner/constant_velocity", "planner/waypoints", "filter/passthrough"})
+    EXPECT_TRUE(names.count(want)) << want;
+  EXPECT_TRUE(j["rejected"].empty()) << j["rejected"];
+}
+
+}  // namespace
+}  // namespace cavern::test

@@ -1,0 +1,116 @@
+// Bad scenario files: each exits 2 with one line naming the file and the JSON pointer (or the
+// line and column), and `run` leaves no run folder behind.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "test_util.hpp"
+
+namespace cavern::test {
+namespace {
+
+using Json = nlohmann::json;
+
+Json base_scenario() {
+  return Json::parse(R"({
+    "name": "t", "seed": 1, "duration_s": 0.5,
+    "timing": {"physics_dt_s": 0.001, "control_dt_s": 0.01},
+    "vehicle": {"plugin": "point_mass", "params": {}},
+    "planner": {"plugin": "constant_velocity", "params": {"velocity_mps": [1, 0, 0]}},
+    "filters": [{"plugin": "passthrough", "params": {}}]
+  })");
+}
+
+struct BadCase {
+  const char* name;
+  std::string text;      // file contents
+  std::string sets;      // extra CLI arguments
+  std::string expected;  // after "<file>: "
+};
+
+std::string with(const char* ptr, const Json& v) {
+  Json j = base_scenario();
+  j[Json::json_pointer(ptr)] = v;
+  return j.dump();
+}
+
+std::vector<BadCase> cases() {
+  std::string deep(100000, '[');
+  return {
+      {"unknown_key", with("/bogus", 1), "", "/bogus: unknown key"},
+      {"wrong_type", with("/duration_s", "ten"), "", "/duration_s: expected a positive number"},
+      {"missing_mesh", with("/world", Json{{"mesh", "nope.ply"}}), "",
+       "/world/mesh: mesh file not found"},
+      {"negative_dt", with("/timing/physics_dt_s", -0.001), "",
+       "/timing/physics_dt_s: expected a number in (0, 0.1]"},
+      {"dt_not_multiple", with("/timing/control_dt_s", 0.0015), "",
+       "/timing/control_dt_s: expected a whole multiple of physics_dt_s"},
+      {"nan", R"({"name": "t", "duration_s": NaN})", "", "line 1, column 29: not valid JSON"},
+      {"huge_number", R"({"name": "t", "duration_s": 1E400})", "",
+       "line 1, column 29: number out of range (expected a finite double)"},
+      {"deep_nesting", deep, "", "line 1, column 65: nesting deeper than 64 levels"},
+      {"empty_file", "", "", "empty file"},
+      {"not_json", "hello", "", "line 1, column 1: not valid JSON"},
+      {"plugin_param", with("/filters/0/params", Json{{"x", 1}}), "",
+       "/filters/0/params/x: unknown key"},
+      {"plugin_param_type", with("/planner/params/velocity_mps", Json{1, "a", 3}), "",
+       "/planner/params/velocity_mps/1: expected a number, got a string"},
+      {"unknown_plugin", with("/vehicle/plugin", "nope"), "",
+       "/vehicle/plugin: no vehicle plugin named 'nope'"},
+      {"set_override", base_scenario().dump(), "--set /duration_s=-5",
+       "/duration_s: expected a positive number"},
+      {"set_into_scalar", base_scenario().dump(), "--set /duration_s/x=1",
+       "/duration_s/x: cannot set a key inside a non-object value"},
+  };
+}
+
+class BadScenario : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadScenario, ExitsTwoWithOneLineNamingFileAndPointer) {
+  const BadCase& c = GetParam();
+  TempDir dir;
+  const std::string file = dir / "bad.json";
+  write_text(file, c.text);
+  for (const char* cmd : {"validate", "run"}) {
+    SCOPED_TRACE(cmd);
+    CliResult r = run_cavern(std::string(cmd) + " '" + file + "' " + c.sets +
+                             (std::string(cmd) == "run" ? " --out '" + (dir / "out") + "'" : ""));
+    EXPECT_EQ(r.code, 2) << r.err;
+    const std::string prefix = "cavern: error: " + file + ": " + c.expected;
+    EXPECT_EQ(r.err.rfind(prefix, 0), 0u) << "stderr: " << r.err << "\nexpected prefix: " << prefix;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "out")) << "a failed run must leave nothing behind";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Table, BadScenario, ::testing::ValuesIn(cases()),
+                         [](const auto& p) { return std::string(p.param.name); });
+
+TEST(Scenario, ValidFileValidates) {
+  TempDir dir;
+  write_text(dir / "ok.json", base_scenario().dump());
+  CliResult r = run_cavern("validate '" + (dir / "ok.json") + "'");
+  EXPECT_EQ(r.code, 0) << r.err;
+}
+
+TEST(Scenario, MissingFileIsBadInput) {
+  CliResult r = run_cavern("validate /nonexistent/x.json");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "cavern: error: /nonexistent/x.json: cannot open file\n");
+}
+
+TEST(Scenario, ResolvedScenarioRoundTrips) {
+  // The resolved scenario written into a run folder validates and resolves to itself.
+  TempDir dir;
+  write_text(dir / "ok.json", base_scenario().dump());
+  CliResult r = run_cavern("validate --print '" + (dir / "ok.json") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::string printed = r.out.substr(0, r.out.rfind('}') + 1);
+  write_text(dir / "resolved.json", printed);
+  CliResult r2 = run_cavern("validate --print '" + (dir / "resolved.json") + "'");
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  EXPECT_EQ(Json::parse(printed), Json::parse(r2.out.substr(0, r2.out.rfind('}') + 1)));
+}
+
+}  // namespace
+}  // namespace cavern::test
