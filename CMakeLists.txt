@@ -42,9 +42,11 @@ foreach(_l IN LISTS _plugin_lists)
   endif()
 endforeach()
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/CMakeLists.txt)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/CMakeLists.txt AND NOT viewer IN_LIST CAVERN_SKIP)
   add_subdirectory(viewer)
 endif()
+# The command line last: it links every optional part that exists (e.g. cavern_viewer).
+add_subdirectory(engine/app)
 
 if(CAVERN_BUILD_TESTS)
   enable_testing()

@@ -27,4 +27,3 @@ foreach(_l IN LISTS _area_lists)
   endif()
 endforeach()
 
-add_subdirectory(app)

@@ -3,3 +3,8 @@ target_include_directories(cavern PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(cavern PRIVATE cavern_engine CLI11::CLI11 cavern_warnings)
 set_target_properties(cavern PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 install(TARGETS cavern RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Optional parts register their own subcommands (see commands.hpp).
+if(TARGET cavern_viewer)
+  target_link_libraries(cavern PRIVATE cavern_viewer)
+  target_compile_definitions(cavern PRIVATE CAVERN_HAS_VIEWER=1)
+endif()

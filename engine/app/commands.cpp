@@ -153,6 +153,9 @@ std::vector<std::unique_ptr<Command>> make_commands() {
   v.push_back(std::make_unique<RunCommand>());
   v.push_back(std::make_unique<ValidateCommand>());
   v.push_back(std::make_unique<PluginsCommand>());
+#ifdef CAVERN_HAS_VIEWER
+  viewer::register_commands(v);
+#endif
   return v;
 }
 

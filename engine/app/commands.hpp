@@ -23,6 +23,11 @@ class Command {
 
 std::vector<std::unique_ptr<Command>> make_commands();
 
+namespace viewer {
+// Defined by the viewer library (viewer/): appends `render` and `plot`.
+void register_commands(std::vector<std::unique_ptr<Command>>& cmds);
+}  // namespace viewer
+
 }  // namespace cavern
 
 #endif
