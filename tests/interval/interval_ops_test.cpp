@@ -1,0 +1,241 @@
+// Operation-level enclosure test of the SDK's interval type.
+//
+// For 100,000 random operand intervals per operation, +, -, x, / and sin, cos must enclose the
+// exact result at every corner of the operands (the exact image's extremes for +, -, x, / are
+// among the corners). The exact result is represented without rounding: for + and - by the
+// TwoSum error term, for x by fma(a, b, -p), for / by the fma residual a - q b (whose sign,
+// times sign(b), is the sign of a/b - q); sin and cos are compared with the long double
+// reference (64-bit significand, 2^11 times finer than a double ulp).
+//
+// The same test, run on the paper's policy save_state<rounded_transc_exact<double>>, must find
+// misses: that proves the test can catch a type that does not enclose (FACTS.md: that policy
+// does no outward rounding at all). Compiled with -frounding-math.
+#include <gtest/gtest.h>
+
+#include <boost/numeric/interval.hpp>
+#include <cavern/interval.hpp>
+#include <cmath>
+#include <random>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace cavern {
+namespace {
+
+namespace bi = boost::numeric::interval_lib;
+
+using PaperInterval =
+    boost::numeric::interval<double, bi::policies<bi::save_state<bi::rounded_transc_exact<double>>,
+                                                  bi::checking_base<double>>>;
+
+// How each type is meant to be used, and whether it must enclose.
+struct CavernProtected {
+  using I = Interval;
+  static constexpr bool kGuard = false;
+  static constexpr bool kRigorous = true;
+};
+struct CavernRaw {
+  using I = IntervalRaw;
+  static constexpr bool kGuard = true;  // IntervalRaw is only valid under a RoundingGuard
+  static constexpr bool kRigorous = true;
+};
+struct Paper {
+  using I = PaperInterval;
+  static constexpr bool kGuard = false;
+  static constexpr bool kRigorous = false;
+};
+
+enum class Op { kAdd, kSub, kMul, kDiv, kSin, kCos };
+
+struct Operands {
+  double a_lo, a_hi, b_lo, b_hi;
+};
+struct Result {
+  double lo, hi;
+};
+
+// An exact real number s + e (|e| at most half an ulp of s) known through s and sign(e).
+struct Exact {
+  double s;
+  int sign;
+};
+
+bool encloses(const Result& r, const Exact& x) {
+  const bool lo_ok = r.lo < x.s || (r.lo == x.s && x.sign >= 0);
+  const bool hi_ok = r.hi > x.s || (r.hi == x.s && x.sign <= 0);
+  return lo_ok && hi_ok;
+}
+
+int sign_of(double v) { return (v > 0) - (v < 0); }
+
+// Exact a op b in round-to-nearest (the caller holds no guard).
+Exact exact(Op op, double a, double b) {
+  switch (op) {
+    case Op::kAdd:
+    case Op::kSub: {
+      const double bb = op == Op::kAdd ? b : -b;
+      const double s = a + bb;
+      const double v = s - a;
+      const double e = (a - (s - v)) + (bb - v);  // TwoSum
+      return {s, sign_of(e)};
+    }
+    case Op::kMul: {
+      const double p = a * b;
+      return {p, sign_of(std::fma(a, b, -p))};
+    }
+    default: {
+      const double q = a / b;
+      const double r = std::fma(-q, b, a);  // a - q b, exact
+      return {q, sign_of(r) * sign_of(b)};
+    }
+  }
+}
+
+// A random double: uniform significand, exponent in [-30, 30], random sign.
+double random_double(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> mant(1.0, 2.0);
+  std::uniform_int_distribution<int> ex(-30, 30);
+  const double v = std::ldexp(mant(rng), ex(rng));
+  return (rng() & 1) ? -v : v;
+}
+
+// [v, v + |v| * w] with w = 0 a quarter of the time, else log-uniform in [2^-52, 2^-1].
+void random_interval(std::mt19937_64& rng, double v, double& lo, double& hi) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  lo = v;
+  hi = (rng() % 4 == 0)
+           ? v
+           : v + std::fabs(v) * std::ldexp(uni(rng), -1 - static_cast<int>(rng() % 52));
+}
+
+template <class Traits>
+class IntervalOpsTest : public ::testing::Test {
+ protected:
+  static constexpr int kSamples = 100000;
+
+  // Returns the number of samples whose result misses an exact corner value.
+  long misses(Op op) {
+    using I = typename Traits::I;
+    std::mt19937_64 rng(0x5EED0000u + static_cast<unsigned>(op));
+    std::vector<Operands> in(kSamples);
+    for (auto& o : in) {
+      if (op == Op::kSin || op == Op::kCos) {
+        std::uniform_real_distribution<double> x(-20.0, 20.0);
+        random_interval(rng, x(rng), o.a_lo, o.a_hi);
+        o.b_lo = o.b_hi = 0.0;
+      } else {
+        random_interval(rng, random_double(rng), o.a_lo, o.a_hi);
+        random_interval(rng, random_double(rng), o.b_lo, o.b_hi);  // never contains 0
+      }
+    }
+    std::vector<Result> out(kSamples);
+    auto evaluate = [&] {
+      for (int k = 0; k < kSamples; ++k) {
+        const I a(in[k].a_lo, in[k].a_hi), b(in[k].b_lo, in[k].b_hi);
+        I r;
+        switch (op) {
+          case Op::kAdd:
+            r = a + b;
+            break;
+          case Op::kSub:
+            r = a - b;
+            break;
+          case Op::kMul:
+            r = a * b;
+            break;
+          case Op::kDiv:
+            r = a / b;
+            break;
+          case Op::kSin:
+            r = sin(a);
+            break;
+          case Op::kCos:
+            r = cos(a);
+            break;
+        }
+        out[k] = {r.lower(), r.upper()};
+      }
+    };
+    if constexpr (Traits::kGuard) {
+      RoundingGuard guard;
+      evaluate();
+    } else {
+      evaluate();
+    }
+
+    // References in round-to-nearest, outside any guard.
+    long miss = 0;
+    for (int k = 0; k < kSamples; ++k) {
+      const Operands& o = in[k];
+      bool ok = true;
+      if (op == Op::kSin || op == Op::kCos) {
+        const double mid = std::clamp(0.5 * (o.a_lo + o.a_hi), o.a_lo, o.a_hi);
+        for (double x : {o.a_lo, mid, o.a_hi}) {
+          const long double ref = op == Op::kSin ? sinl(static_cast<long double>(x))
+                                                 : cosl(static_cast<long double>(x));
+          ok = ok && static_cast<long double>(out[k].lo) <= ref &&
+               ref <= static_cast<long double>(out[k].hi);
+        }
+      } else {
+        for (double a : {o.a_lo, o.a_hi})
+          for (double b : {o.b_lo, o.b_hi}) ok = ok && encloses(out[k], exact(op, a, b));
+      }
+      miss += !ok;
+    }
+    return miss;
+  }
+
+  void check(Op op) {
+    const long m = misses(op);
+    RecordProperty("misses", std::to_string(m));
+    if constexpr (Traits::kRigorous) {
+      EXPECT_EQ(m, 0) << "of " << kSamples;
+    } else {
+      // The test must be able to catch a non-enclosing type.
+      EXPECT_GT(m, kSamples / 100) << "a non-enclosing policy went unnoticed";
+    }
+  }
+};
+
+using Policies = ::testing::Types<CavernProtected, CavernRaw, Paper>;
+
+class PolicyNames {
+ public:
+  template <class T>
+  static std::string GetName(int) {
+    if (std::is_same_v<T, CavernProtected>) return "cavern_Interval";
+    if (std::is_same_v<T, CavernRaw>) return "cavern_IntervalRaw";
+    return "paper_rounded_transc_exact";
+  }
+};
+
+TYPED_TEST_SUITE(IntervalOpsTest, Policies, PolicyNames);
+
+TYPED_TEST(IntervalOpsTest, Add) { this->check(Op::kAdd); }
+TYPED_TEST(IntervalOpsTest, Sub) { this->check(Op::kSub); }
+TYPED_TEST(IntervalOpsTest, Mul) { this->check(Op::kMul); }
+TYPED_TEST(IntervalOpsTest, Div) { this->check(Op::kDiv); }
+TYPED_TEST(IntervalOpsTest, Sin) { this->check(Op::kSin); }
+TYPED_TEST(IntervalOpsTest, Cos) { this->check(Op::kCos); }
+
+// The checker itself: an exact representable result is enclosed by the point interval, an
+// inexact one is not.
+TEST(IntervalOpsChecker, DetectsZeroWidthInexactResults) {
+  const Exact one_third = exact(Op::kDiv, 1.0, 3.0);
+  EXPECT_NE(one_third.sign, 0);
+  EXPECT_FALSE(encloses({one_third.s, one_third.s}, one_third));
+  EXPECT_TRUE(encloses(
+      {std::nextafter(one_third.s, -INFINITY), std::nextafter(one_third.s, INFINITY)}, one_third));
+  const Exact exact_sum = exact(Op::kAdd, 0.5, 0.25);
+  EXPECT_EQ(exact_sum.sign, 0);
+  EXPECT_TRUE(encloses({0.75, 0.75}, exact_sum));
+  const Exact tiny = exact(Op::kAdd, 1.0, 1e-30);
+  EXPECT_EQ(tiny.s, 1.0);
+  EXPECT_EQ(tiny.sign, 1);
+  EXPECT_FALSE(encloses({1.0, 1.0}, tiny));
+  EXPECT_TRUE(encloses({1.0, std::nextafter(1.0, 2.0)}, tiny));
+}
+
+}  // namespace
+}  // namespace cavern
