@@ -45,7 +45,10 @@
 //    V_h = Omega_h / Kv + Kv R kt Omega_h^2. cos(phi) cos(theta) is floored at 0.5 (60 deg);
 //  - every V_i is saturated to [v_min_v, v_max_v].
 //
-// Parameters (JSON key, unit, default, source). All optional.
+// Parameters (JSON key, unit, default, source). All optional. The defaults describe a
+// generic F450-class quadrotor (2212 920 rpm/V motors, 10x4.5 in propellers, 3S battery);
+// they are engineering estimates from typical datasheet values, not a system-identified
+// vehicle.
 //  mass_kg             kg           1.2      F450-class 0.5 m frame with 3S battery.
 //  gravity_mps2        m/s^2        9.80665  standard gravity.
 //  jxx_kgm2, jyy_kgm2  kg m^2       0.011    four 70 g motor+prop+ESC point masses at
@@ -53,11 +56,12 @@
 //                                            body box: Jxx = 0.0088 + 0.0022, Jzz = 0.0175 +
 //                                            0.0035.
 //  frame_diameter_m    m            0.5      D, motor-to-motor diagonal; l = D / (2 sqrt 2).
-//  kf                  N s^2/rad^2  1.42e-5  thrust coefficient of a 10x4.5 in propeller,
-//                                            C_T ~ 0.11 (static, UIUC propeller data):
-//                                            kf = C_T rho D_p^4 / (4 pi^2), rho = 1.225.
-//  kt                  N m s^2/rad^2 2.3e-7  drag-torque coefficient, C_P ~ 0.045:
-//                                            kt = C_P rho D_p^5 / (8 pi^3).
+//  kf                  N s^2/rad^2  1.42e-5  thrust coefficient of a 10x4.5 in propeller
+//                                            (D_p = 0.254 m) with a typical static
+//                                            C_T ~ 0.11: kf = C_T rho D_p^4 / (4 pi^2),
+//                                            rho = 1.225 kg/m^3; hover at 455 rad/s.
+//  kt                  N m s^2/rad^2 2.3e-7  drag-torque coefficient from a typical static
+//                                            C_P ~ 0.045: kt = C_P rho D_p^5 / (8 pi^3).
 //  kv_radps_per_v      rad/(s V)    96.3     Kv of a 2212 920 rpm/V outrunner (920 * 2 pi / 60).
 //  resistance_ohm      Ohm          0.1      winding resistance of a 2212-class motor.
 //  rotor_inertia_kgm2  kg m^2       7.5e-5   J_rot + J_prop: 12 g 10 in blade (m L^2 / 12 =
@@ -79,9 +83,10 @@
 // s^3 + p s^2 + p B k_d s + p B K_p with B = 67 rad/s^2/V; vertical and yaw loops near
 // 4 rad/s crossover), then refined on the nonlinear closed loop with the motors, RK4 at 1 ms
 // and the controller at 100 Hz: from hover, a 2 m/s step settles (error within 5% for good)
-// in 0.94 s horizontally with < 1% overshoot, 0.66 s vertically, and a 1 rad/s yaw-rate
-// step in 0.62 s; a 5 m/s step with the tilt saturated settles in 1.2 s with a 0.5 m/s
-// transient altitude rate. The documented bounds are the kSettling* constants below.
+// in 0.93-0.95 s horizontally with < 1% overshoot, 0.66-0.77 s vertically, and a 1 rad/s
+// yaw-rate step in 0.62-0.63 s (any initial yaw, controller at 100 Hz or 1 kHz); a 5 m/s step with
+// the tilt saturated settles in 1.2 s with a 0.5 m/s transient altitude rate. The documented bounds
+// are the kSettling* constants below.
 #ifndef CAVERN_PLUGINS_QUADROTOR16_MODEL_HPP
 #define CAVERN_PLUGINS_QUADROTOR16_MODEL_HPP
 
