@@ -1,0 +1,140 @@
+#include "planners/frontier_explorer/astar.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+
+namespace cavern::explore {
+
+double cell_distance(const OccupancyQuery& q, const Vec3& p, const GridKey& k) {
+  const Vec3 c = q.center(k);
+  const double h = 0.5 * q.resolution();
+  double s = 0;
+  for (int a = 0; a < 3; ++a) {
+    double d = std::max(std::fabs(p[a] - c[a]) - h, 0.0);
+    s += d * d;
+  }
+  return std::sqrt(s);
+}
+
+namespace {
+std::vector<GridKey> make_ball(double r, double res) {
+  std::vector<GridKey> b;
+  const int n = static_cast<int>(std::ceil(r / res + 0.5));
+  for (int x = -n; x <= n; ++x)
+    for (int y = -n; y <= n; ++y)
+      for (int z = -n; z <= n; ++z) {
+        // distance from the origin cell's centre to the cube of cell (x, y, z)
+        double s = 0;
+        for (int v : {x, y, z}) {
+          double d = std::max(std::abs(v) * res - 0.5 * res, 0.0);
+          s += d * d;
+        }
+        if (std::sqrt(s) < r) b.push_back({x, y, z});
+      }
+  // nearest first: an occupied cell is found sooner
+  std::sort(b.begin(), b.end(), [](const GridKey& a, const GridKey& c) {
+    return a.x * a.x + a.y * a.y + a.z * a.z < c.x * c.x + c.y * c.y + c.z * c.z;
+  });
+  return b;
+}
+}  // namespace
+
+AStar::AStar(const OccupancyQuery& q, const AStarParams& p)
+    : q_(q),
+      p_(p),
+      ball_(make_ball(p.clearance_m, q.resolution())),
+      ball_relaxed_(make_ball(std::min(p.start_clearance_m, p.clearance_m), q.resolution())) {}
+
+bool AStar::clear(const GridKey& k, bool relaxed) {
+  uint8_t& c = cache_[pack(k)];
+  const uint8_t known_bit = relaxed ? 4 : 1, clear_bit = relaxed ? 8 : 2;
+  if (c & known_bit) return (c & clear_bit) != 0;
+  bool ok = true;
+  for (const auto& d : relaxed ? ball_relaxed_ : ball_)
+    if (q_.state(k + d) == CellState::Occupied) {
+      ok = false;
+      break;
+    }
+  c |= known_bit;
+  if (ok) c |= clear_bit;
+  return ok;
+}
+
+bool AStar::traversable(const GridKey& k, const Vec3& start, const Vec3& goal) {
+  const CellState s = q_.state(k);
+  if (s == CellState::Occupied) return false;
+  const Vec3 c = q_.center(k);
+  const bool near_start = dist(c, start) <= p_.start_relax_m;
+  if (s == CellState::Unknown && !near_start && dist(c, goal) > p_.goal_relax_m) return false;
+  return clear(k, near_start);
+}
+
+AStarResult AStar::plan(const Vec3& start, const Vec3& goal) {
+  AStarResult res;
+  const double r = q_.resolution();
+  const GridKey ks = q_.key(start), kg = q_.key(goal);
+  struct Rec {
+    float g;
+    uint64_t parent;
+    bool closed;
+  };
+  std::unordered_map<uint64_t, Rec, PackedHash> rec;
+  using QE = std::pair<double, uint64_t>;
+  std::priority_queue<QE, std::vector<QE>, std::greater<QE>> open;
+  auto h = [&](const GridKey& k) {
+    return std::max(dist(q_.center(k), goal) - p_.goal_tolerance_m, 0.0);
+  };
+  auto is_goal = [&](const GridKey& k) {
+    return k == kg || dist(q_.center(k), goal) <= p_.goal_tolerance_m;
+  };
+  rec[pack(ks)] = {0.f, pack(ks), false};
+  open.push({h(ks), pack(ks)});
+  const auto& nb = all_neighbours();
+  double step[27];
+  for (size_t i = 0; i < nb.size(); ++i)
+    step[i] =
+        r *
+        std::sqrt(static_cast<double>(nb[i].x * nb[i].x + nb[i].y * nb[i].y + nb[i].z * nb[i].z));
+  uint64_t found = 0;
+  bool ok = false;
+  while (!open.empty()) {
+    auto [f, pk] = open.top();
+    open.pop();
+    Rec& cur = rec[pk];
+    if (cur.closed) continue;
+    cur.closed = true;
+    const GridKey k = unpack(pk);
+    if (is_goal(k)) {
+      ok = true;
+      found = pk;
+      break;
+    }
+    if (++res.expansions > p_.max_expansions) break;
+    const double g = cur.g;
+    for (size_t i = 0; i < nb.size(); ++i) {
+      const GridKey n = k + nb[i];
+      const uint64_t pn = pack(n);
+      auto it = rec.find(pn);
+      const double ng = g + step[i];
+      if (it != rec.end() && (it->second.closed || it->second.g <= ng)) continue;
+      if (!traversable(n, start, goal)) continue;
+      rec[pn] = {static_cast<float>(ng), pk, false};
+      open.push({ng + h(n), pn});
+    }
+  }
+  if (!ok) return res;
+  res.found = true;
+  for (uint64_t p = found;; p = rec[p].parent) {
+    res.cells.push_back(unpack(p));
+    if (p == pack(ks)) break;
+  }
+  std::reverse(res.cells.begin(), res.cells.end());
+  res.path.push_back(start);
+  for (size_t i = 1; i < res.cells.size(); ++i) res.path.push_back(q_.center(res.cells[i]));
+  if (res.cells.size() == 1) res.path.push_back(q_.center(res.cells[0]));
+  for (size_t i = 1; i < res.path.size(); ++i) res.length_m += dist(res.path[i - 1], res.path[i]);
+  return res;
+}
+
+}  // namespace cavern::explore

@@ -1,0 +1,58 @@
+// A* on the finest level of an occupancy map, 26-neighbourhood, step costs res * {1, √2, √3}.
+//
+// A cell is traversable when it is not occupied, no occupied cell (as a cube of side res) comes
+// closer to its centre than clearance_m, and it is known free -- except within
+// start_relax_m of the start (the LIDAR cannot see the cells around the vehicle) and within
+// goal_relax_m of the goal (a frontier borders unknown space), where unknown cells are
+// allowed. Within start_relax_m the clearance is relaxed to start_clearance_m so that a
+// vehicle pushed close to a wall can still leave. The heuristic (distance to the goal minus
+// goal_tolerance_m) is admissible, so the path returned is a shortest one.
+#ifndef CAVERN_PLUGINS_FRONTIER_EXPLORER_ASTAR_HPP
+#define CAVERN_PLUGINS_FRONTIER_EXPLORER_ASTAR_HPP
+
+#include <unordered_map>
+#include <vector>
+
+#include "planners/frontier_explorer/grid.hpp"
+
+namespace cavern::explore {
+
+struct AStarParams {
+  double clearance_m = 0.45;       // collision radius + margin
+  double start_clearance_m = 0.3;  // clearance near the start
+  double start_relax_m = 1.0;
+  double goal_relax_m = 0.6;
+  double goal_tolerance_m = 0.0;  // reached when a cell centre is this close to the goal
+  size_t max_expansions = 200000;
+};
+
+struct AStarResult {
+  bool found = false;
+  std::vector<GridKey> cells;  // start ... goal
+  std::vector<Vec3> path;      // cell centres (the first is the exact start position)
+  double length_m = 0;
+  size_t expansions = 0;
+};
+
+class AStar {
+ public:
+  AStar(const OccupancyQuery& q, const AStarParams& p);
+  AStarResult plan(const Vec3& start, const Vec3& goal);
+  // No occupied cube within r of the centre of k (r = clearance_m or start_clearance_m).
+  bool clear(const GridKey& k, bool relaxed = false);
+
+ private:
+  bool traversable(const GridKey& k, const Vec3& start, const Vec3& goal);
+  const OccupancyQuery& q_;
+  AStarParams p_;
+  std::vector<GridKey> ball_, ball_relaxed_;
+  std::unordered_map<uint64_t, uint8_t, PackedHash>
+      cache_;  // bit0 known, bit1 clear; bit2/3 relaxed
+};
+
+// Distance from a point to the cube of cell k.
+double cell_distance(const OccupancyQuery& q, const Vec3& p, const GridKey& k);
+
+}  // namespace cavern::explore
+
+#endif

@@ -1,0 +1,236 @@
+#include "planners/frontier_explorer/explorer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+namespace cavern::explore {
+
+const char* to_string(ReplanReason r) {
+  switch (r) {
+    case ReplanReason::None:
+      return "none";
+    case ReplanReason::Initial:
+      return "initial";
+    case ReplanReason::NearEnd:
+      return "near_end";
+    case ReplanReason::Stale:
+      return "stale";
+    case ReplanReason::Blocked:
+      return "blocked";
+    case ReplanReason::Retry:
+      return "retry";
+  }
+  return "?";
+}
+
+ReplanReason replan_reason(bool has_path, double t, double path_t0, double remaining_m,
+                           bool blocked, const ExplorerParams& p) {
+  if (!has_path) return ReplanReason::Initial;
+  if (blocked) return ReplanReason::Blocked;
+  if (remaining_m < p.replan_near_end_m) return ReplanReason::NearEnd;
+  if (t - path_t0 > p.replan_period_s) return ReplanReason::Stale;
+  return ReplanReason::None;
+}
+
+bool path_blocked(const OccupancyQuery& q, const std::vector<SplineSample>& samples, size_t from,
+                  const std::vector<GridKey>& occupied, double clearance) {
+  if (from >= samples.size() || occupied.empty()) return false;
+  Vec3 lo = samples[from].p, hi = samples[from].p;
+  for (size_t i = from; i < samples.size(); ++i)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], samples[i].p[a]);
+      hi[a] = std::max(hi[a], samples[i].p[a]);
+    }
+  const double pad = clearance + q.resolution();
+  for (const GridKey& k : occupied) {
+    const Vec3 c = q.center(k);
+    bool inside = true;
+    for (int a = 0; a < 3; ++a) inside = inside && c[a] >= lo[a] - pad && c[a] <= hi[a] + pad;
+    if (!inside) continue;
+    for (size_t i = from; i < samples.size(); ++i)
+      if (cell_distance(q, samples[i].p, k) < clearance) return true;
+  }
+  return false;
+}
+
+Explorer::Explorer(const ExplorerParams& p) : p_(p), map_(std::make_unique<OctoMapper>(p.map)) {}
+Explorer::~Explorer() = default;
+
+bool Explorer::blacklisted(const Vec3& c) const {
+  for (const auto& b : blacklist_)
+    if (dist(b, c) <= p_.blacklist_radius_m) return true;
+  return false;
+}
+
+bool Explorer::replan(double t, const Vec3& pos) {
+  const double c0 = thread_cpu_s();
+  ++replans_;
+  last_attempt_t_ = t;
+  ClusterParams cp{p_.cluster_radius_m, p_.min_cluster_size};
+  std::vector<Cluster> cl = frontiers_.clusters(*map_, cp);
+  std::vector<std::pair<double, size_t>> ranked;
+  for (size_t i = 0; i < cl.size(); ++i) {
+    const Vec3 c = map_->center(cl[i].target);
+    if (blacklisted(c)) continue;
+    const double score = p_.size_weight * std::log1p(static_cast<double>(cl[i].size)) -
+                         p_.distance_weight * dist(c, pos);
+    ranked.push_back({-score, i});
+  }
+  std::sort(ranked.begin(), ranked.end());
+  AStarParams ap;
+  ap.clearance_m = p_.collision_radius_m + p_.clearance_margin_m;
+  ap.start_clearance_m = p_.collision_radius_m + 0.25 * p_.clearance_margin_m;
+  ap.start_relax_m = 1.0;
+  ap.goal_tolerance_m = 0.6;
+  ap.goal_relax_m = 0.8;
+  ap.max_expansions = static_cast<size_t>(p_.max_expansions);
+  AStar astar(*map_, ap);
+  bool ok = false;
+  int tries = 0;
+  for (const auto& [neg, i] : ranked) {
+    if (tries++ >= p_.max_targets_per_replan) break;
+    const Vec3 goal = map_->center(cl[i].target);
+    AStarResult r = astar.plan(pos, goal);
+    ++astar_calls_;
+    astar_expansions_ += r.expansions;
+    if (!r.found) {
+      blacklist_.push_back(goal);
+      continue;
+    }
+    path_ = r.path;
+    tracker_.reset(catmull_rom(thin_path(path_, p_.waypoint_spacing_m), p_.spline_ds_m));
+    target_ = goal;
+    path_t0_ = t;
+    ok = true;
+    break;
+  }
+  last_clusters_.clear();
+  for (size_t k = 0; k < ranked.size() && k < 20; ++k) {
+    Cluster c = cl[ranked[k].second];
+    c.members.clear();
+    last_clusters_.push_back(std::move(c));
+  }
+  if (ok) {
+    failures_ = 0;
+  } else {
+    path_.clear();
+    tracker_.reset({});
+    if (scans_ >= static_cast<size_t>(p_.min_scans_before_done) &&
+        ++failures_ >= p_.done_after_failures)
+      done_ = true;
+  }
+  const double dt = thread_cpu_s() - c0;
+  plan_cpu_s_ += dt;
+  plan_cpu_max_s_ = std::max(plan_cpu_max_s_, dt);
+  return ok;
+}
+
+Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan* scan) {
+  Command cmd;
+  if (scan) {
+    InsertStats st = map_->insert(*scan);
+    ++scans_;
+    rays_ += st.rays;
+    points_ += st.points + st.misses;
+    const double c0 = thread_cpu_s();
+    std::vector<GridKey> occ;
+    std::vector<GridKey> changed = map_->take_changed(&occ);
+    frontiers_.update(*map_, changed);
+    if (has_path_ && path_blocked(*map_, tracker_.samples(), tracker_.closest_index(), occ,
+                                  p_.collision_radius_m + 0.5 * p_.clearance_margin_m))
+      blocked_ = true;
+    const double c1 = thread_cpu_s();
+    frontier_cpu_s_ += c1 - c0;
+    map_cpu_s_ += st.cpu_s + (c1 - c0);
+    map_cpu_max_s_ = std::max(map_cpu_max_s_, st.cpu_s + (c1 - c0));
+  }
+  if (done_) {
+    cmd.done = true;
+    return cmd;
+  }
+  ReplanReason why = ReplanReason::None;
+  if (!has_path_) {
+    if (scans_ > 0 && t - last_attempt_t_ >= p_.retry_s)
+      why = replans_ == 0 ? ReplanReason::Initial : ReplanReason::Retry;
+  } else {
+    if (!tracker_.empty()) tracker_.update(pos, p_.carrot_distance_m);
+    why = replan_reason(true, t, path_t0_, tracker_.remaining_m(), blocked_, p_);
+  }
+  if (why != ReplanReason::None) {
+    if (why == ReplanReason::NearEnd && frontiers_.contains(map_->key(target_)))
+      blacklist_.push_back(target_);  // got there and it is still a frontier: give it up
+    ++reason_count_[static_cast<int>(why)];
+    blocked_ = false;
+    has_path_ = replan(t, pos);
+  }
+  if (done_) {
+    cmd.done = true;
+    return cmd;
+  }
+  if (!has_path_ || tracker_.empty()) return cmd;  // hover while waiting for a path
+  const Vec3 carrot = tracker_.update(pos, p_.carrot_distance_m);
+  const Vec3 d = carrot - pos;
+  const double dn = norm(d);
+  if (dn > 1e-3) {
+    const double left = tracker_.remaining_m() + 0.0;
+    double speed = std::min(p_.max_speed_mps, std::max(p_.min_speed_mps, p_.approach_gain * left));
+    speed = std::min(speed, p_.approach_gain * dn + p_.min_speed_mps);
+    for (int a = 0; a < 3; ++a) cmd.v[a] = speed * d[a] / dn;
+  }
+  if (p_.yaw_to_heading && std::hypot(cmd.v[0], cmd.v[1]) > 0.3) {
+    const double err = std::remainder(std::atan2(cmd.v[1], cmd.v[0]) - yaw, 2 * M_PI);
+    cmd.v[3] = std::clamp(p_.yaw_gain * err, -p_.max_yaw_rate, p_.max_yaw_rate);
+  }
+  return cmd;
+}
+
+std::string Explorer::diagnostics_json() const {
+  using nlohmann::json;
+  auto v3 = [](const Vec3& v) { return json::array({v[0], v[1], v[2]}); };
+  json path = json::array();
+  const size_t pstep = std::max<size_t>(1, path_.size() / 100);
+  for (size_t i = 0; i < path_.size(); i += pstep) path.push_back(v3(path_[i]));
+  json spl = json::array();
+  const auto& s = tracker_.samples();
+  const size_t sstep = std::max<size_t>(1, s.size() / 100);
+  for (size_t i = 0; i < s.size(); i += sstep) spl.push_back(v3(s[i].p));
+  json clusters = json::array();
+  for (const auto& c : last_clusters_) clusters.push_back({{"c", v3(c.centroid)}, {"n", c.size}});
+  json reasons = json::object();
+  for (int r = 1; r < 6; ++r) reasons[to_string(static_cast<ReplanReason>(r))] = reason_count_[r];
+  const double ns = static_cast<double>(std::max<size_t>(scans_, 1));
+  const double nr = static_cast<double>(std::max<size_t>(replans_, 1));
+  json j{{"done", done_},
+         {"path", path},
+         {"spline", spl},
+         {"carrot", v3(tracker_.carrot())},
+         {"target", v3(target_)},
+         {"clusters", clusters},
+         {"frontiers", frontiers_.size()},
+         {"blacklisted", blacklist_.size()},
+         {"replans", replans_},
+         {"replan_reasons", reasons},
+         {"map",
+          {{"resolution_m", map_->resolution()},
+           {"nodes", map_->num_nodes()},
+           {"memory_bytes", map_->memory_bytes()}}},
+         {"mapping",
+          {{"policy", p_.map.policy},
+           {"scans", scans_},
+           {"rays_in", points_},
+           {"rays_traced", rays_},
+           {"cpu_s", map_cpu_s_},
+           {"frontier_cpu_s", frontier_cpu_s_},
+           {"ms_per_scan", 1e3 * map_cpu_s_ / ns},
+           {"max_ms_per_scan", 1e3 * map_cpu_max_s_}}},
+         {"planning",
+          {{"cpu_s", plan_cpu_s_},
+           {"ms_per_replan", 1e3 * plan_cpu_s_ / nr},
+           {"max_ms_per_replan", 1e3 * plan_cpu_max_s_},
+           {"astar_calls", astar_calls_},
+           {"astar_expansions", astar_expansions_}}}};
+  return j.dump();
+}
+
+}  // namespace cavern::explore

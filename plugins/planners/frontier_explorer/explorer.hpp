@@ -1,0 +1,120 @@
+// Explorer: the frontier exploration planner of the paper (§IV-D) as a plain class.
+//
+// Every scan is inserted into the OctoMap (OctoMapper); the cells it changed update the
+// frontier set incrementally. On a replan the frontiers are clustered, clusters are ranked by
+//   score = size_weight * ln(1 + size) - distance_weight * |centroid - position|
+// (large and close first), and A* is run to the best-ranked targets in turn until one is
+// reachable; the path is thinned, smoothed (centripetal Catmull-Rom) and tracked with the
+// carrot. Replan triggers (replan_reason()):
+//   near_end  the closest spline point is less than replan_near_end_m from the spline's end;
+//   stale     the path is older than replan_period_s;
+//   blocked   a newly occupied cell comes closer than collision_radius + margin / 2 to the
+//             remaining spline (half the margin so the spline's corner cutting does not count).
+// A target that is unreachable, or still a frontier when the vehicle got there, is
+// blacklisted (frontiers within blacklist_radius_m of it are ignored). done = 1 once
+// min_scans_before_done scans are in and a replan finds no reachable frontier cluster
+// done_after_failures times in a row (replans without a path are retried every retry_s).
+#ifndef CAVERN_PLUGINS_FRONTIER_EXPLORER_EXPLORER_HPP
+#define CAVERN_PLUGINS_FRONTIER_EXPLORER_EXPLORER_HPP
+
+#include <cavern/plugin_abi.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "planners/frontier_explorer/astar.hpp"
+#include "planners/frontier_explorer/frontiers.hpp"
+#include "planners/frontier_explorer/octo_map.hpp"
+#include "planners/frontier_explorer/spline.hpp"
+
+namespace cavern::explore {
+
+struct ExplorerParams {
+  MapParams map;
+  double collision_radius_m = 0.25;
+  double clearance_margin_m = 0.2;
+  double carrot_distance_m = 2.0;
+  double max_speed_mps = 5.0;
+  double approach_gain = 1.5;  // 1/s: speed <= gain * distance left to the spline's end
+  double min_speed_mps = 0.5;
+  double replan_period_s = 10.0;
+  double replan_near_end_m = 1.0;
+  double retry_s = 1.0;
+  double cluster_radius_m = 1.5;
+  int min_cluster_size = 8;
+  double size_weight = 1.0;
+  double distance_weight = 0.1;  // 1/m
+  int max_targets_per_replan = 6;
+  int max_expansions = 200000;
+  double waypoint_spacing_m = 1.0;
+  double spline_ds_m = 0.1;
+  double blacklist_radius_m = 1.0;
+  int done_after_failures = 3;
+  int min_scans_before_done = 5;
+  bool yaw_to_heading = true;
+  double yaw_gain = 1.0;      // 1/s
+  double max_yaw_rate = 1.5;  // rad/s
+};
+
+enum class ReplanReason { None, Initial, NearEnd, Stale, Blocked, Retry };
+const char* to_string(ReplanReason r);
+
+// The replanning rule on its own (tests): which trigger fires, in priority order
+// blocked > near_end > stale.
+ReplanReason replan_reason(bool has_path, double t, double path_t0, double remaining_m,
+                           bool blocked, const ExplorerParams& p);
+
+// True if any of the occupied cells comes closer than `clearance` to the spline samples
+// from index `from` on.
+bool path_blocked(const OccupancyQuery& q, const std::vector<SplineSample>& samples, size_t from,
+                  const std::vector<GridKey>& occupied, double clearance);
+
+struct Command {
+  double v[4] = {0, 0, 0, 0};
+  bool done = false;
+};
+
+class Explorer {
+ public:
+  explicit Explorer(const ExplorerParams& p);
+  ~Explorer();
+
+  Command step(double t, const Vec3& pos, double yaw, const cavern_scan* scan);
+
+  const OctoMapper& map() const { return *map_; }
+  OctoMapper& map() { return *map_; }
+  const Frontiers& frontiers() const { return frontiers_; }
+  const CarrotTracker& tracker() const { return tracker_; }
+  const std::vector<Vec3>& path() const { return path_; }
+  size_t replans() const { return replans_; }
+  size_t replans_for(ReplanReason r) const { return reason_count_[static_cast<int>(r)]; }
+  bool done() const { return done_; }
+  double mapping_cpu_s() const { return map_cpu_s_; }
+  double planning_cpu_s() const { return plan_cpu_s_; }
+  size_t scans() const { return scans_; }
+  std::string diagnostics_json() const;
+
+ private:
+  bool replan(double t, const Vec3& pos);
+  bool blacklisted(const Vec3& p) const;
+  ExplorerParams p_;
+  std::unique_ptr<OctoMapper> map_;
+  Frontiers frontiers_;
+  CarrotTracker tracker_;
+  std::vector<Vec3> path_;
+  std::vector<Vec3> blacklist_;
+  std::vector<Cluster> last_clusters_;
+  Vec3 target_{};
+  bool has_path_ = false, done_ = false, blocked_ = false;
+  double path_t0_ = 0, last_attempt_t_ = -1e9;
+  int failures_ = 0;
+  size_t scans_ = 0, replans_ = 0, reason_count_[6] = {0, 0, 0, 0, 0, 0};
+  double map_cpu_s_ = 0, map_cpu_max_s_ = 0, plan_cpu_s_ = 0, plan_cpu_max_s_ = 0;
+  double frontier_cpu_s_ = 0;
+  size_t rays_ = 0, points_ = 0, astar_calls_ = 0, astar_expansions_ = 0;
+};
+
+}  // namespace cavern::explore
+
+#endif

@@ -1,0 +1,120 @@
+// Planner plugin `frontier_explorer`: frontier exploration on an OctoMap (paper §IV-D).
+//
+// Each LIDAR scan goes into an OctoMap (policy below); frontiers (free cells with an unknown
+// 6-neighbour) are kept up to date around the cells each scan changed and clustered; the
+// cluster with the best score = size_weight * ln(1 + size) - distance_weight * distance is
+// the target; A* on the octree's finest level (26-neighbourhood) finds a path through free
+// cells with collision_radius + clearance_margin_m clearance (unknown cells allowed only
+// within 1 m of the vehicle and 0.8 m of the goal frontier); a centripetal Catmull-Rom
+// spline through waypoints every waypoint_spacing_m smooths it; the command points at the
+// carrot carrot_distance_m ahead of the closest spline sample (never moving backwards),
+// at min(max_speed_mps, approach_gain * distance left) and at least min_speed_mps; yaw rate
+// turns towards the direction of travel. Replans: near the end of the spline, path older
+// than replan_period_s, or a newly occupied cell within collision_radius + margin/2 of the
+// remaining spline. done = 1 when no reachable frontier cluster is left (see explorer.hpp).
+// The collision radius comes from the host's vehicle (0.25 m if there is no host).
+//
+// Params (all optional):
+//   resolution_m          [m]    > 0, default 0.2: OctoMap leaf size
+//   insert_max_range_m    [m]    >= 0, default 20: longer returns carve free space up to this
+//                                range and add no occupied cell (0 = no limit)
+//   miss_range_m          [m]    >= 0, default 10: rays without return carve free space this
+//                                far ("dedup"/"early"; 0 = ignore misses)
+//   insert_policy                "full" | "dedup" | "early", default "dedup" (octo_map.hpp)
+//   prob_hit, prob_miss          OctoMap sensor model, default 0.7 / 0.4
+//   clearance_margin_m    [m]    >= 0, default 0.2: path clearance beyond the collision radius
+//   carrot_distance_m     [m]    > 0, default 2
+//   max_speed_mps         [m/s]  > 0, default 5
+//   approach_gain         [1/s]  > 0, default 1.5: slow down near the end of the spline
+//   min_speed_mps         [m/s]  >= 0, default 0.5
+//   replan_period_s       [s]    > 0, default 10
+//   replan_near_end_m     [m]    >= 0, default 1
+//   retry_s               [s]    > 0, default 1: retry period while there is no path
+//   cluster_radius_m      [m]    > 0, default 1.5
+//   min_cluster_size             integer >= 1, default 8 (cells)
+//   size_weight                  >= 0, default 1
+//   distance_weight       [1/m]  >= 0, default 0.1
+//   max_targets_per_replan       integer >= 1, default 6: A* attempts per replan
+//   max_expansions               integer >= 1000, default 200000: per A* call
+//   waypoint_spacing_m    [m]    > 0, default 1
+//   spline_ds_m           [m]    > 0, default 0.1
+//   blacklist_radius_m    [m]    >= 0, default 1
+//   done_after_failures          integer >= 1, default 3
+//   min_scans_before_done        integer >= 0, default 5
+//   yaw_to_heading               boolean, default true
+//   yaw_gain              [1/s]  >= 0, default 1
+//   max_yaw_rate_radps    [rad/s] >= 0, default 1.5
+//
+// known(): 1 where OctoMap's search() finds a node (free or occupied). save_map(): .bt.
+// diagnostics() (stored once at the end of a run):
+//   {"done", "path": [[x,y,z]...] (<= ~100), "spline": [...] (<= ~100), "carrot", "target",
+//    "clusters": [{"c": [x,y,z], "n": cells}] (the 20 best of the last replan), "frontiers",
+//    "blacklisted", "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry"},
+//    "map": {"resolution_m","nodes","memory_bytes"},
+//    "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","frontier_cpu_s",
+//                "ms_per_scan","max_ms_per_scan"},      <- cpu_s is the engine's cpu_s.mapping
+//    "planning": {"cpu_s","ms_per_replan","max_ms_per_replan","astar_calls","astar_expansions"}}
+// mapping.cpu_s is part of the planner call's time; subtract it to get pure planning.
+#ifndef CAVERN_PLUGINS_FRONTIER_EXPLORER_HPP
+#define CAVERN_PLUGINS_FRONTIER_EXPLORER_HPP
+
+#include <cavern/sdk.hpp>
+#include <memory>
+#include <string>
+
+#include "planners/frontier_explorer/explorer.hpp"
+
+namespace cavern::plugins {
+
+class FrontierExplorer {
+ public:
+  struct Params {
+    double resolution_m = 0.2;
+    double insert_max_range_m = 20.0;
+    double miss_range_m = 10.0;
+    std::string insert_policy = "dedup";
+    double prob_hit = 0.7;
+    double prob_miss = 0.4;
+    double clearance_margin_m = 0.2;
+    double carrot_distance_m = 2.0;
+    double max_speed_mps = 5.0;
+    double approach_gain = 1.5;
+    double min_speed_mps = 0.5;
+    double replan_period_s = 10.0;
+    double replan_near_end_m = 1.0;
+    double retry_s = 1.0;
+    double cluster_radius_m = 1.5;
+    int min_cluster_size = 8;
+    double size_weight = 1.0;
+    double distance_weight = 0.1;
+    int max_targets_per_replan = 6;
+    int max_expansions = 200000;
+    double waypoint_spacing_m = 1.0;
+    double spline_ds_m = 0.1;
+    double blacklist_radius_m = 1.0;
+    int done_after_failures = 3;
+    int min_scans_before_done = 5;
+    bool yaw_to_heading = true;
+    double yaw_gain = 1.0;
+    double max_yaw_rate_radps = 1.5;
+  };
+  static const ParamTable<Params>& param_table();
+  static explore::ExplorerParams to_explorer(const Params& p, double collision_radius_m);
+
+  FrontierExplorer(const Params& p, const cavern_host* host);
+  ~FrontierExplorer();
+
+  void plan(const cavern_planner_input& in, cavern_planner_output& out);
+  void known(const double* pts, size_t n, uint8_t* out);
+  void save_map(const std::string& path);
+  std::string diagnostics();
+
+  explore::Explorer& explorer() { return *ex_; }
+
+ private:
+  std::unique_ptr<explore::Explorer> ex_;
+};
+
+}  // namespace cavern::plugins
+
+#endif

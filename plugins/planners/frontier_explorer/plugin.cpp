@@ -1,0 +1,126 @@
+#include "planners/frontier_explorer/frontier_explorer.hpp"
+
+namespace cavern::plugins {
+
+const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
+  using P = Params;
+  static const ParamTable<P> t{
+      number("resolution_m", &P::resolution_m, "m", "OctoMap leaf size",
+             Range{0.02, 2, false, false}),
+      number("insert_max_range_m", &P::insert_max_range_m, "m",
+             "returns beyond carve free space up to this range only (0 = no limit)",
+             non_negative()),
+      number("miss_range_m", &P::miss_range_m, "m",
+             "rays without return carve free space this far (dedup/early; 0 = ignore)",
+             non_negative()),
+      string("insert_policy", &P::insert_policy,
+             "full = insertPointCloud of the whole scan; dedup = one ray per endpoint voxel; "
+             "early = dedup with rays stopped at cells already traced",
+             {"full", "dedup", "early"}),
+      number("prob_hit", &P::prob_hit, "", "OctoMap hit probability", Range{0.5, 1, true, true}),
+      number("prob_miss", &P::prob_miss, "", "OctoMap miss probability", Range{0, 0.5, true, true}),
+      number("clearance_margin_m", &P::clearance_margin_m, "m",
+             "path clearance beyond the collision radius", non_negative()),
+      number("carrot_distance_m", &P::carrot_distance_m, "m", "carrot ahead of the closest point",
+             positive()),
+      number("max_speed_mps", &P::max_speed_mps, "m/s", "speed cap", Range{0, 50, true, false}),
+      number("approach_gain", &P::approach_gain, "1/s", "speed <= gain * distance left",
+             positive()),
+      number("min_speed_mps", &P::min_speed_mps, "m/s", "speed floor while tracking",
+             non_negative()),
+      number("replan_period_s", &P::replan_period_s, "s", "replan when the path is older",
+             positive()),
+      number("replan_near_end_m", &P::replan_near_end_m, "m",
+             "replan when this close to the spline's end", non_negative()),
+      number("retry_s", &P::retry_s, "s", "retry period while there is no path", positive()),
+      number("cluster_radius_m", &P::cluster_radius_m, "m", "frontier cluster radius", positive()),
+      integer("min_cluster_size", &P::min_cluster_size, "cells", "smaller clusters are ignored",
+              Range{1, 1e6, false, false}),
+      number("size_weight", &P::size_weight, "", "score weight of ln(1 + cluster size)",
+             non_negative()),
+      number("distance_weight", &P::distance_weight, "1/m", "score weight of the distance",
+             non_negative()),
+      integer("max_targets_per_replan", &P::max_targets_per_replan, "", "A* attempts per replan",
+              Range{1, 1000, false, false}),
+      integer("max_expansions", &P::max_expansions, "", "A* node expansions per call",
+              Range{1000, 1e8, false, false}),
+      number("waypoint_spacing_m", &P::waypoint_spacing_m, "m", "spline waypoint spacing",
+             positive()),
+      number("spline_ds_m", &P::spline_ds_m, "m", "spline discretisation", positive()),
+      number("blacklist_radius_m", &P::blacklist_radius_m, "m",
+             "frontiers near a given-up target are ignored", non_negative()),
+      integer("done_after_failures", &P::done_after_failures, "",
+              "replans without a reachable cluster before done", Range{1, 1000, false, false}),
+      integer("min_scans_before_done", &P::min_scans_before_done, "",
+              "never done before this many scans", Range{0, 1e6, false, false}),
+      boolean("yaw_to_heading", &P::yaw_to_heading, "turn towards the direction of travel"),
+      number("yaw_gain", &P::yaw_gain, "1/s", "yaw-rate gain", non_negative()),
+      number("max_yaw_rate_radps", &P::max_yaw_rate_radps, "rad/s", "yaw-rate cap",
+             non_negative())};
+  return t;
+}
+
+explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double collision_radius_m) {
+  explore::ExplorerParams e;
+  e.map.resolution_m = p.resolution_m;
+  e.map.insert_max_range_m = p.insert_max_range_m;
+  e.map.miss_range_m = p.miss_range_m;
+  e.map.policy = p.insert_policy;
+  e.map.prob_hit = p.prob_hit;
+  e.map.prob_miss = p.prob_miss;
+  e.collision_radius_m = collision_radius_m;
+  e.clearance_margin_m = p.clearance_margin_m;
+  e.carrot_distance_m = p.carrot_distance_m;
+  e.max_speed_mps = p.max_speed_mps;
+  e.approach_gain = p.approach_gain;
+  e.min_speed_mps = p.min_speed_mps;
+  e.replan_period_s = p.replan_period_s;
+  e.replan_near_end_m = p.replan_near_end_m;
+  e.retry_s = p.retry_s;
+  e.cluster_radius_m = p.cluster_radius_m;
+  e.min_cluster_size = p.min_cluster_size;
+  e.size_weight = p.size_weight;
+  e.distance_weight = p.distance_weight;
+  e.max_targets_per_replan = p.max_targets_per_replan;
+  e.max_expansions = p.max_expansions;
+  e.waypoint_spacing_m = p.waypoint_spacing_m;
+  e.spline_ds_m = p.spline_ds_m;
+  e.blacklist_radius_m = p.blacklist_radius_m;
+  e.done_after_failures = p.done_after_failures;
+  e.min_scans_before_done = p.min_scans_before_done;
+  e.yaw_to_heading = p.yaw_to_heading;
+  e.yaw_gain = p.yaw_gain;
+  e.max_yaw_rate = p.max_yaw_rate_radps;
+  return e;
+}
+
+FrontierExplorer::FrontierExplorer(const Params& p, const cavern_host* host) {
+  double r = 0.25;
+  if (host && host->vehicle.vt) r = VehicleRef(host->vehicle).info().collision_radius_m;
+  ex_ = std::make_unique<explore::Explorer>(to_explorer(p, r));
+}
+
+FrontierExplorer::~FrontierExplorer() = default;
+
+void FrontierExplorer::plan(const cavern_planner_input& in, cavern_planner_output& out) {
+  const auto& s = in.state;
+  explore::Command c =
+      ex_->step(in.t, {s.position[0], s.position[1], s.position[2]}, s.rpy[2], in.new_scan);
+  for (int i = 0; i < 4; ++i) out.v_des[i] = c.v[i];
+  out.done = c.done ? 1 : 0;
+}
+
+void FrontierExplorer::known(const double* pts, size_t n, uint8_t* out) {
+  const auto& m = ex_->map();
+  for (size_t i = 0; i < n; ++i)
+    out[i] = m.known({pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]}) ? 1 : 0;
+}
+
+void FrontierExplorer::save_map(const std::string& path) { ex_->map().save(path); }
+
+std::string FrontierExplorer::diagnostics() { return ex_->diagnostics_json(); }
+
+}  // namespace cavern::plugins
+
+CAVERN_REGISTER_PLUGIN(CAVERN_KIND_PLANNER, cavern::plugins::FrontierExplorer, "frontier_explorer",
+                       "1.0.0", "frontier exploration on an OctoMap: clusters, A*, spline, carrot")

@@ -1,0 +1,98 @@
+#include "planners/frontier_explorer/spline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace cavern::explore {
+
+std::vector<Vec3> thin_path(const std::vector<Vec3>& path, double spacing) {
+  std::vector<Vec3> out;
+  if (path.empty()) return out;
+  out.push_back(path.front());
+  double acc = 0;
+  for (size_t i = 1; i + 1 < path.size(); ++i) {
+    acc += dist(path[i - 1], path[i]);
+    if (acc >= spacing) {
+      out.push_back(path[i]);
+      acc = 0;
+    }
+  }
+  if (path.size() > 1) {
+    // drop a kept point too close to the end so the last segment is not tiny
+    if (out.size() > 1 && dist(out.back(), path.back()) < 0.5 * spacing) out.pop_back();
+    out.push_back(path.back());
+  }
+  return out;
+}
+
+std::vector<SplineSample> catmull_rom(const std::vector<Vec3>& in, double ds) {
+  std::vector<SplineSample> out;
+  std::vector<Vec3> pts;
+  for (const auto& p : in)
+    if (pts.empty() || dist(pts.back(), p) > 1e-9) pts.push_back(p);
+  if (pts.empty()) return out;
+  if (pts.size() == 1) {
+    out.push_back({pts[0], 0.0});
+    return out;
+  }
+  const size_t n = pts.size();
+  std::vector<Vec3> P;
+  P.reserve(n + 2);
+  P.push_back(2.0 * pts[0] - pts[1]);
+  for (const auto& p : pts) P.push_back(p);
+  P.push_back(2.0 * pts[n - 1] - pts[n - 2]);
+  auto knot = [](const Vec3& a, const Vec3& b) { return std::sqrt(std::max(dist(a, b), 1e-9)); };
+  auto lerp = [](const Vec3& a, const Vec3& b, double ta, double tb, double t) {
+    const double w = (t - ta) / (tb - ta);
+    return (1 - w) * a + w * b;
+  };
+  out.push_back({pts[0], 0.0});
+  for (size_t i = 1; i + 2 < P.size(); ++i) {
+    const Vec3 &p0 = P[i - 1], &p1 = P[i], &p2 = P[i + 1], &p3 = P[i + 2];
+    const double t0 = 0, t1 = t0 + knot(p0, p1), t2 = t1 + knot(p1, p2), t3 = t2 + knot(p2, p3);
+    const int steps = std::max(1, static_cast<int>(std::ceil(dist(p1, p2) / ds)));
+    for (int s = 1; s <= steps; ++s) {
+      const double t = t1 + (t2 - t1) * s / steps;
+      const Vec3 a1 = lerp(p0, p1, t0, t1, t), a2 = lerp(p1, p2, t1, t2, t),
+                 a3 = lerp(p2, p3, t2, t3, t);
+      const Vec3 b1 = lerp(a1, a2, t0, t2, t), b2 = lerp(a2, a3, t1, t3, t);
+      const Vec3 c = s == steps ? p2 : lerp(b1, b2, t1, t2, t);
+      out.push_back({c, out.back().s + dist(out.back().p, c)});
+    }
+  }
+  return out;
+}
+
+void CarrotTracker::reset(std::vector<SplineSample> samples) {
+  samples_ = std::move(samples);
+  idx_ = 0;
+  carrot_ = samples_.empty() ? Vec3{} : samples_.front().p;
+}
+
+Vec3 CarrotTracker::update(const Vec3& pos, double lookahead_m, double window_m) {
+  if (samples_.empty()) return pos;
+  const double s_max = samples_[idx_].s + window_m;
+  double best = std::numeric_limits<double>::infinity();
+  size_t bi = idx_;
+  for (size_t i = idx_; i < samples_.size() && samples_[i].s <= s_max; ++i) {
+    const double d = dist(samples_[i].p, pos);
+    if (d < best) {
+      best = d;
+      bi = i;
+    }
+  }
+  idx_ = bi;
+  const double target = samples_[idx_].s + lookahead_m;
+  size_t j = idx_;
+  while (j + 1 < samples_.size() && samples_[j + 1].s <= target) ++j;
+  if (j + 1 < samples_.size() && samples_[j].s < target) {
+    const double w = (target - samples_[j].s) / (samples_[j + 1].s - samples_[j].s);
+    carrot_ = (1 - w) * samples_[j].p + w * samples_[j + 1].p;
+  } else {
+    carrot_ = samples_[j].p;
+  }
+  return carrot_;
+}
+
+}  // namespace cavern::explore

@@ -1,0 +1,48 @@
+// Path smoothing (a centripetal Catmull-Rom spline through thinned A* waypoints), its
+// discretisation, and the carrot tracker of the paper (§IV-D): the closest spline sample to
+// the vehicle is searched over the discretised spline, never behind the previous one, and the
+// carrot is the sample carrot_distance ahead of it along the spline.
+#ifndef CAVERN_PLUGINS_FRONTIER_EXPLORER_SPLINE_HPP
+#define CAVERN_PLUGINS_FRONTIER_EXPLORER_SPLINE_HPP
+
+#include <vector>
+
+#include "planners/frontier_explorer/grid.hpp"
+
+namespace cavern::explore {
+
+struct SplineSample {
+  Vec3 p{};
+  double s = 0;  // arc length from the first sample (m)
+};
+
+// Keeps the first point, then each point at least `spacing` (m, along the path) past the last
+// one kept, and the last point.
+std::vector<Vec3> thin_path(const std::vector<Vec3>& path, double spacing);
+
+// Centripetal (alpha = 0.5) Catmull-Rom spline through pts (end tangents by reflection),
+// sampled about every ds metres; passes through every point. One point gives one sample.
+std::vector<SplineSample> catmull_rom(const std::vector<Vec3>& pts, double ds);
+
+class CarrotTracker {
+ public:
+  void reset(std::vector<SplineSample> samples);
+  bool empty() const { return samples_.empty(); }
+  // Advances the closest sample (searched from the current one to window_m ahead; never
+  // backwards) and returns the carrot: the sample lookahead_m further along the spline.
+  Vec3 update(const Vec3& pos, double lookahead_m, double window_m = 6.0);
+  size_t closest_index() const { return idx_; }
+  double closest_s() const { return samples_.empty() ? 0 : samples_[idx_].s; }
+  double remaining_m() const { return samples_.empty() ? 0 : samples_.back().s - closest_s(); }
+  const Vec3& carrot() const { return carrot_; }
+  const std::vector<SplineSample>& samples() const { return samples_; }
+
+ private:
+  std::vector<SplineSample> samples_;
+  size_t idx_ = 0;
+  Vec3 carrot_{};
+};
+
+}  // namespace cavern::explore
+
+#endif
