@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "campaign/campaign.hpp"
 #include "core/errors.hpp"
 #include "core/plugins.hpp"
 #include "core/scenario.hpp"
@@ -16,15 +17,24 @@ struct ScenarioArgs {
   std::string file;
   std::vector<std::string> sets;
   int seed = -1;
+  std::string patch, variant;
   void add(CLI::App* sub) {
     sub->add_option("scenario", file, "scenario JSON file")->required();
     sub->add_option("--set", sets,
                     "override one value: /json/pointer=VALUE (VALUE is JSON if it "
                     "parses, else a string); repeatable");
     sub->add_option("--seed", seed, "override the scenario's seed")->check(CLI::NonNegativeNumber);
+    sub->add_option("--patch", patch, "apply a JSON merge patch file (RFC 7386) first")
+        ->check(CLI::ExistingFile);
+    sub->add_option("--variant", variant, "variant name recorded in the outputs");
   }
   Scenario load() const {
-    return load_scenario(file, sets, seed >= 0 ? std::optional<int>(seed) : std::nullopt);
+    ScenarioOverrides o;
+    o.sets = sets;
+    if (seed >= 0) o.seed = seed;
+    o.patch_file = patch;
+    o.variant = variant;
+    return load_scenario(file, o);
   }
 };
 
@@ -146,6 +156,48 @@ class PluginsCommand : public Command {
   bool json_ = false;
 };
 
+class CompareCommand : public Command {
+ public:
+  void add_to(CLI::App& app) override {
+    sub_ = app.add_subcommand(
+        "compare", "run a campaign (scenarios x variants x seeds) and compare the variants");
+    sub_->add_option("campaign", file_, "campaign JSON file");
+    sub_->add_option("--out", opt_.out_dir, "comparison folder (default runs/compare-<name>)");
+    sub_->add_option("--jobs", opt_.jobs, "runs in parallel (0 = cores)")
+        ->check(CLI::NonNegativeNumber);
+    sub_->add_option("--shard", shard_, "run only share I of N (I/N, 1-based), e.g. 2/4");
+    sub_->add_option("--merge", merge_, "merge shard folders instead of running");
+    sub_->add_option("--check", opt_.check_file, "expectations JSON: exit 1 if one is not met");
+    sub_->add_option("--record", opt_.record_file,
+                     "write the measured means into this expectations file's \"recorded\"");
+    sub_->add_flag("--no-progress", no_progress_, "no progress bar");
+  }
+  int run() override {
+    opt_.progress = !no_progress_;
+    if (!shard_.empty()) {
+      int i = 0, n = 0;
+      char extra = 0;
+      if (std::sscanf(shard_.c_str(), "%d/%d%c", &i, &n, &extra) != 2 || n < 1 || i < 1 || i > n)
+        throw InputError("--shard " + shard_ + ": expected I/N with 1 <= I <= N");
+      opt_.shard_index = i;
+      opt_.shard_count = n;
+    }
+    if (!merge_.empty()) {
+      if (!file_.empty()) throw InputError("--merge: give shard folders, not a campaign file");
+      return merge_campaigns(merge_, opt_);
+    }
+    if (file_.empty()) throw InputError("compare: expected a campaign file or --merge DIR...");
+    Campaign c = load_campaign(file_);
+    return run_campaign(c, opt_);
+  }
+
+ private:
+  std::string file_, shard_;
+  std::vector<std::string> merge_;
+  CompareOptions opt_;
+  bool no_progress_ = false;
+};
+
 }  // namespace
 
 std::vector<std::unique_ptr<Command>> make_commands() {
@@ -153,6 +205,7 @@ std::vector<std::unique_ptr<Command>> make_commands() {
   v.push_back(std::make_unique<RunCommand>());
   v.push_back(std::make_unique<ValidateCommand>());
   v.push_back(std::make_unique<PluginsCommand>());
+  v.push_back(std::make_unique<CompareCommand>());
 #ifdef CAVERN_HAS_VIEWER
   viewer::register_commands(v);
 #endif

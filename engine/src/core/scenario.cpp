@@ -346,12 +346,13 @@ Scenario parse_scenario(const Json& doc, const std::string& file) {
   return Parser(doc, file).parse();
 }
 
-Scenario load_scenario(const std::string& path, const std::vector<std::string>& sets,
-                       std::optional<int> seed) {
+Scenario load_scenario(const std::string& path, const ScenarioOverrides& o) {
   Json doc = read_json_file(path);
   if (!doc.is_object()) throw InputError(located(path, "/", "expected a scenario object"));
-  for (const auto& s : sets) set_pointer(doc, s, path);
-  if (seed) doc["seed"] = *seed;
+  if (!o.patch_file.empty()) merge_patch(doc, read_json_file(o.patch_file));
+  for (const auto& s : o.sets) set_pointer(doc, s, path);
+  if (o.seed) doc["seed"] = *o.seed;
+  if (!o.variant.empty()) doc["variant"] = o.variant;
   return parse_scenario(doc, path);
 }
 

@@ -89,8 +89,14 @@ struct Scenario {
 };
 
 // Reads, applies overrides (--set /ptr=value), validates. Throws InputError.
-Scenario load_scenario(const std::string& path, const std::vector<std::string>& sets = {},
-                       std::optional<int> seed = std::nullopt);
+// A campaign variant is a merge patch (RFC 7386) applied before the --set overrides.
+struct ScenarioOverrides {
+  std::vector<std::string> sets;
+  std::optional<int> seed;
+  std::string patch_file;  // JSON merge patch file, may be empty
+  std::string variant;     // recorded in outputs
+};
+Scenario load_scenario(const std::string& path, const ScenarioOverrides& o = {});
 // The same from an already-parsed document (campaign variants are merge patches on it).
 Scenario parse_scenario(const Json& doc, const std::string& file);
 

@@ -382,6 +382,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
                 " (fell back to the backup policy)");
           backup_cmd(khat, v_cmd);
           backup_active = 1;
+          lambda = 0.0;  // the backup policy took over entirely
           break;
         }
         std::copy(fout.v_safe, fout.v_safe + 4, v_cmd);

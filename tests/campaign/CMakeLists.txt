@@ -1,0 +1,2 @@
+cavern_add_test(NAME campaign_tests SOURCES campaign_test.cpp)
+add_dependencies(campaign_tests cavern_fixtures)
