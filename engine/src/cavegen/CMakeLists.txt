@@ -12,8 +12,8 @@ target_sources(cavern_engine PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/layout.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/vdb.cpp)
 target_link_libraries(cavern_engine PRIVATE OpenVDB::openvdb TBB::tbb)
-# OpenVDB's inline functions guard shared static members with function-local once flags: with
-# the project's hidden visibility our copies of those flags differ from libopenvdb's and
-# openvdb::initialize() crashes on a null tree-type name. Default visibility for this file.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/vdb.cpp PROPERTIES
+# With the project's -fvisibility=hidden, OpenVDB's template statics (e.g. Tree::sTreeTypeName)
+# instantiated here no longer bind to libopenvdb's copies and openvdb::initialize() crashes on
+# a null tree-type name (reproduced with a 3-line program). Default visibility for this file.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/vdb.cpp TARGET_DIRECTORY cavern_engine PROPERTIES
   COMPILE_OPTIONS "-fvisibility=default;-fno-visibility-inlines-hidden")

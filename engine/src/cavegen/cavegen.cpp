@@ -19,7 +19,7 @@
 namespace cavern::cavegen {
 namespace {
 
-constexpr double kFreeClearance = 0.25;  // vehicle collision radius
+constexpr double kFreeClearance = 0.25;    // vehicle collision radius
 constexpr double kMarginClearance = 0.45;  // radius + the 0.2 m hard margin
 constexpr const char* kVersion = "cavegen-1";
 
@@ -139,9 +139,9 @@ bool bfs_connected(const FreeGrid& g, const std::vector<uint8_t>& ok, size_t fro
     q.pop_front();
     if (n == to) return true;
     const uint32_t i = uint32_t(n % g.nx), j = uint32_t((n / g.nx) % g.ny), k = uint32_t(n / sz);
-    const size_t nb[6] = {i > 0 ? n - sx : n,         i + 1 < g.nx ? n + sx : n,
-                          j > 0 ? n - sy : n,         j + 1 < g.ny ? n + sy : n,
-                          k > 0 ? n - sz : n,         k + 1 < g.nz ? n + sz : n};
+    const size_t nb[6] = {i > 0 ? n - sx : n, i + 1 < g.nx ? n + sx : n,
+                          j > 0 ? n - sy : n, j + 1 < g.ny ? n + sy : n,
+                          k > 0 ? n - sz : n, k + 1 < g.nz ? n + sz : n};
     for (size_t m : nb)
       if (ok[m] && !seen[m]) {
         seen[m] = 1;
@@ -208,7 +208,8 @@ Result generate(const std::string& preset, uint64_t seed, const std::string& out
 
   const double band = 3.0 * L.voxel;
   const detail::Blocks blocks = detail::rasterise(L, band);
-  const Mesh mesh = canonical(detail::mesh_blocks(blocks, L.voxel, band, L.adaptivity));
+  const Mesh mesh =
+      canonical(detail::mesh_blocks(blocks, L.voxel, L.grid_offset, band, L.adaptivity));
   if (mesh.triangle_count() == 0) throw RuntimeError("cavegen: " + preset + ": empty mesh");
   R.triangles = mesh.triangle_count();
   R.vertices = mesh.vertex_count();
@@ -304,9 +305,8 @@ Result generate(const std::string& preset, uint64_t seed, const std::string& out
       wmin = std::min(wmin, horizontal_width(sdf, c.centre, std::cos(th), std::sin(th)));
     }
     R.max_width_m = std::max(R.max_width_m, wmin);
-    chambers_j.push_back({{"centre", v3(c.centre)},
-                          {"width_m", c.width},
-                          {"measured_min_chord_m", round_mm(wmin)}});
+    chambers_j.push_back(
+        {{"centre", v3(c.centre)}, {"width_m", c.width}, {"measured_min_chord_m", round_mm(wmin)}});
   }
   std::vector<double> heights, widths;
   for (const auto& p : L.probes) {
@@ -337,9 +337,8 @@ Result generate(const std::string& preset, uint64_t seed, const std::string& out
   j["preset"] = preset;
   j["seed"] = seed;
   j["generator_version"] = kVersion;
-  j["mesh"] = out_ply.substr(out_ply.find_last_of('/') == std::string::npos
-                                 ? 0
-                                 : out_ply.find_last_of('/') + 1);
+  j["mesh"] = out_ply.substr(
+      out_ply.find_last_of('/') == std::string::npos ? 0 : out_ply.find_last_of('/') + 1);
   j["start"] = v3(L.start);
   j["start_yaw_deg"] = L.start_yaw_deg;
   j["exit"] = v3(L.exit);
@@ -357,8 +356,8 @@ Result generate(const std::string& preset, uint64_t seed, const std::string& out
   j["triangles"] = R.triangles;
   j["vertices"] = R.vertices;
   j["free"] = {{"file", R.free_path.substr(R.free_path.find_last_of('/') == std::string::npos
-                                              ? 0
-                                              : R.free_path.find_last_of('/') + 1)},
+                                               ? 0
+                                               : R.free_path.find_last_of('/') + 1)},
                {"voxel_size_m", fg.voxel},
                {"clearance_m", kFreeClearance},
                {"count", R.free_voxels}};
@@ -371,7 +370,7 @@ Result generate(const std::string& preset, uint64_t seed, const std::string& out
                    {"slot_max_clearance_m", round_mm(R.slot_max_clearance_m)},
                    {"entrance_to_exit", R.entrance_to_exit},
                    {"passable_with_margin_0_45", R.passable_with_margin}};
-  j["counts"] = {{"slots", R.slots},     {"pockets", R.pockets}, {"chambers", R.chambers},
+  j["counts"] = {{"slots", R.slots},         {"pockets", R.pockets}, {"chambers", R.chambers},
                  {"dead_ends", R.dead_ends}, {"loops", R.loops},     {"rocks", R.rocks}};
   j["slots"] = slots_j;
   j["chambers"] = chambers_j;
@@ -461,8 +460,9 @@ FreeGrid load_free_grid(const std::string& path) {
     throw InputError(located(path, "", "bad voxel size or dimensions"));
   const size_t bytes = (g.size() + 7) / 8;
   if (s.size() != 64 + bytes)
-    throw InputError(located(path, "", "size " + std::to_string(s.size()) + " bytes, expected " +
-                                           std::to_string(64 + bytes)));
+    throw InputError(located(
+        path, "",
+        "size " + std::to_string(s.size()) + " bytes, expected " + std::to_string(64 + bytes)));
   g.bits.assign(s.begin() + 64, s.end());
   if (g.count() != count) throw InputError(located(path, "", "voxel count does not match mask"));
   return g;
@@ -529,9 +529,12 @@ Mesh read_ply(const std::string& path) {
       ls >> name >> n;
       in_vertex = name == "vertex";
       in_face = name == "face";
-      if (in_vertex) nv = n;
-      else if (in_face) nf = n;
-      else throw bad("unsupported element '" + name + "'");
+      if (in_vertex)
+        nv = n;
+      else if (in_face)
+        nf = n;
+      else
+        throw bad("unsupported element '" + name + "'");
     } else if (w == "property") {
       std::string type;
       ls >> type;

@@ -107,8 +107,8 @@ struct FreeGrid {
   Vec3 centre(uint32_t i, uint32_t j, uint32_t k) const;
   // Voxel containing world point p; false when p is outside the grid.
   bool voxel_of(const Vec3& p, std::array<uint32_t, 3>& ijk) const;
-  bool free_at(const Vec3& p) const;  // voxel containing p is true (false outside the grid)
-  size_t count() const;               // number of true voxels
+  bool free_at(const Vec3& p) const;       // voxel containing p is true (false outside the grid)
+  size_t count() const;                    // number of true voxels
   std::vector<Vec3> free_centres() const;  // centres of the true voxels, in index order
 };
 
@@ -118,8 +118,8 @@ void save_free_grid(const FreeGrid& grid, const std::string& path);  // temp nam
 // A plain indexed triangle mesh; read_ply reads the binary PLY this generator writes
 // (float or double x,y,z; uchar/int or uint list) and throws cavern::InputError otherwise.
 struct Mesh {
-  std::vector<float> xyz;       // 3 per vertex
-  std::vector<uint32_t> tris;   // 3 per triangle
+  std::vector<float> xyz;      // 3 per vertex
+  std::vector<uint32_t> tris;  // 3 per triangle
   size_t vertex_count() const { return xyz.size() / 3; }
   size_t triangle_count() const { return tris.size() / 3; }
 };

@@ -172,9 +172,9 @@ double eval_candidates(const Layout& L, const uint32_t* items, size_t n, double 
   }
   for (; i < n; ++i) {
     const Rock& r = L.rocks[items[i] & ~kRockBit];
-    const double dr = std::sqrt((px - r.x) * (px - r.x) + (py - r.y) * (py - r.y) +
-                                (pz - r.z) * (pz - r.z)) -
-                      r.r;
+    const double dr =
+        std::sqrt((px - r.x) * (px - r.x) + (py - r.y) * (py - r.y) + (pz - r.z) * (pz - r.z)) -
+        r.r;
     // smax(total, -dr) = -smin(-total, dr)
     double a = -total, dummy = 0;
     smin(a, dummy, dr, 0.0, kSmaxRocks);
@@ -211,7 +211,8 @@ struct CaveParams {
 };
 
 CaveParams cave_params(const std::string& preset) {
-  if (preset == "paper") return {240, 460, 7, 13, 12.0, 16, 6, 18, 10, 4.4, 6.5, 1.5, 0.25, 0.3, 0.5};
+  if (preset == "paper")
+    return {240, 460, 7, 13, 12.0, 16, 6, 18, 10, 4.4, 6.5, 1.5, 0.25, 0.3, 0.5};
   return {60, 40, 5, 3, 5.0, 3, 1, 3, 1, 4.5, 4.8, 0.7, 0.25, 0.3, 0.25};
 }
 
@@ -236,7 +237,7 @@ void add_seg(Layout& L, const Vec3& a, const Vec3& b, double ha, double hb, doub
 // Sample points of a tunnel: position (x, y, floor), half width, height.
 struct Sample {
   double x, y, f, hw, h, s;  // s = arc length from the start
-  double u = 0;               // t * straight length: the parameter of the throat profile
+  double u = 0;              // t * straight length: the parameter of the throat profile
 };
 
 double dist_to_other_groups(const Layout& L, const Vec3& p, int skip_group) {
@@ -272,10 +273,10 @@ Layout make_cave(const std::string& preset, uint64_t seed) {
   for (int r = 0; r < P.rows; ++r)
     for (int c = 0; c < P.cols; ++c) {
       Node& n = nodes[size_t(c + P.cols * r)];
-      n.x = std::clamp(P.margin + c * dx + rng.uniform(-0.22, 0.22) * dx, P.margin,
-                       P.sx - P.margin);
-      n.y = std::clamp(P.margin + r * dy + rng.uniform(-0.22, 0.22) * dy, P.margin,
-                       P.sy - P.margin);
+      n.x =
+          std::clamp(P.margin + c * dx + rng.uniform(-0.22, 0.22) * dx, P.margin, P.sx - P.margin);
+      n.y =
+          std::clamp(P.margin + r * dy + rng.uniform(-0.22, 0.22) * dy, P.margin, P.sy - P.margin);
       n.hw = rng.uniform(0.9, 1.7);
       n.h = rng.uniform(2.7, 3.3);
     }
@@ -348,8 +349,8 @@ Layout make_cave(const std::string& preset, uint64_t seed) {
       const Node& nd = nodes[size_t(n)];
       const double R = rng.uniform(P.chamber_r_lo, P.chamber_r_hi);
       const double half = rng.uniform(0.0, 3.0);
-      const double edge_dist =
-          std::min({nd.x - L.fp_min[0], L.fp_max[0] - nd.x, nd.y - L.fp_min[1], L.fp_max[1] - nd.y});
+      const double edge_dist = std::min(
+          {nd.x - L.fp_min[0], L.fp_max[0] - nd.x, nd.y - L.fp_min[1], L.fp_max[1] - nd.y});
       if (edge_dist < R + half + 1.2) continue;
       bool near = false;
       for (int m : chamber_nodes)
@@ -384,8 +385,10 @@ Layout make_cave(const std::string& preset, uint64_t seed) {
     const double ux = (bx - ax) / len, uy = (by - ay) / len;
     const double w1 = rng.uniform(-0.08, 0.08) * wiggle, w2 = rng.uniform(-0.05, 0.05) * wiggle,
                  w3 = rng.uniform(-0.03, 0.03) * wiggle;
-    const double dw = rng.uniform(0.0, 0.5), fw = rng.uniform(1.0, 3.0), pw = rng.uniform(0, 2 * kPi);
-    const double dh = rng.uniform(0.0, 0.35), fh = rng.uniform(1.0, 3.0), ph = rng.uniform(0, 2 * kPi);
+    const double dw = rng.uniform(0.0, 0.5), fw = rng.uniform(1.0, 3.0),
+                 pw = rng.uniform(0, 2 * kPi);
+    const double dh = rng.uniform(0.0, 0.35), fh = rng.uniform(1.0, 3.0),
+                 ph = rng.uniform(0, 2 * kPi);
     const double step = throat ? 0.4 : 1.0;
     const int n = std::max(2, int(std::ceil(len / step)));
     T.throat_s0 = len * rng.uniform(0.4, 0.6);
@@ -394,8 +397,8 @@ Layout make_cave(const std::string& preset, uint64_t seed) {
     double s = 0, px = ax, py = ay;
     for (int i = 0; i <= n; ++i) {
       const double t = double(i) / n;
-      const double off = len * (w1 * std::sin(kPi * t) + w2 * std::sin(2 * kPi * t) +
-                                w3 * std::sin(3 * kPi * t));
+      const double off =
+          len * (w1 * std::sin(kPi * t) + w2 * std::sin(2 * kPi * t) + w3 * std::sin(3 * kPi * t));
       const double x = ax + ux * len * t - uy * off, y = ay + uy * len * t + ux * off;
       if (i > 0) s += std::hypot(x - px, y - py);
       px = x;
@@ -437,8 +440,13 @@ Layout make_cave(const std::string& preset, uint64_t seed) {
         const double fr = tt - double(i);
         const Sample& p = T.samples[i];
         const Sample& q = T.samples[i + 1];
-        return Sample{lerp(p.x, q.x, fr), lerp(p.y, q.y, fr), lerp(p.f, q.f, fr),
-                      lerp(p.hw, q.hw, fr), lerp(p.h, q.h, fr), 0, s_};
+        return Sample{lerp(p.x, q.x, fr),
+                      lerp(p.y, q.y, fr),
+                      lerp(p.f, q.f, fr),
+                      lerp(p.hw, q.hw, fr),
+                      lerp(p.h, q.h, fr),
+                      0,
+                      s_};
       };
       const Sample sa = at(T.throat_s0 - T.throat_half + 0.2);
       const Sample sb = at(T.throat_s0 + T.throat_half - 0.2);
@@ -451,8 +459,10 @@ Layout make_cave(const std::string& preset, uint64_t seed) {
     }
     tunnels.push_back(std::move(T));
   }
-  const Tunnel ent = build_tunnel(ent_pt[0], ent_pt[1], 1.2, 3.0, en.x, en.y, en.hw, en.h, false, 0.5);
-  const Tunnel ext = build_tunnel(xn.x, xn.y, xn.hw, xn.h, exit_pt[0], exit_pt[1], 1.2, 3.0, false, 0.5);
+  const Tunnel ent =
+      build_tunnel(ent_pt[0], ent_pt[1], 1.2, 3.0, en.x, en.y, en.hw, en.h, false, 0.5);
+  const Tunnel ext =
+      build_tunnel(xn.x, xn.y, xn.hw, xn.h, exit_pt[0], exit_pt[1], 1.2, 3.0, false, 0.5);
   tunnels.push_back(ent);
   tunnels.push_back(ext);
   ++degree[size_t(ent_node)];
@@ -468,8 +478,8 @@ Layout make_cave(const std::string& preset, uint64_t seed) {
         s0 = &s;
         break;
       }
-    const Sample& s1 = ent.samples[std::min(ent.samples.size() - 1,
-                                            size_t(s0 - ent.samples.data()) + 2)];
+    const Sample& s1 =
+        ent.samples[std::min(ent.samples.size() - 1, size_t(s0 - ent.samples.data()) + 2)];
     L.start = {s0->x, s0->y, s0->f + 0.5 * s0->h};
     L.start_yaw_deg = std::atan2(s1.y - s0->y, s1.x - s0->x) * 180.0 / kPi;
     const Sample& e = ext.samples.back();
@@ -526,8 +536,8 @@ Layout make_cave(const std::string& preset, uint64_t seed) {
     L.tunnel_length += len;
     const double ax = m0x + nx * 1.2, ay = m0y + ny * 1.2;
     const double bx = m1x + (ex - m1x) * 0.5, by = m1y + (ey - m1y) * 0.5;
-    L.slots.push_back({"pocket", {ax, ay, f + 0.5 * h}, {bx, by, f + 0.5 * h},
-                       2 * kSlotHalfWidth, f, h});
+    L.slots.push_back(
+        {"pocket", {ax, ay, f + 0.5 * h}, {bx, by, f + 0.5 * h}, 2 * kSlotHalfWidth, f, h});
     ++L.pockets;
     ++L.dead_ends;
   }
@@ -557,7 +567,8 @@ Layout make_cave(const std::string& preset, uint64_t seed) {
         if (p < 0.15) continue;
         const double side = kind < 0.25 ? -1.0 : 1.0;
         const double z = s.f + rng.uniform(0.6, s.h - 0.6);
-        L.rocks.push_back({s.x + side * nx * (s.hw + r - p), s.y + side * ny * (s.hw + r - p), z, r});
+        L.rocks.push_back(
+            {s.x + side * nx * (s.hw + r - p), s.y + side * ny * (s.hw + r - p), z, r});
       } else {  // floor or ceiling
         const double p = std::min(rng.uniform(0.25, 0.7), s.h - 2.2);
         if (p < 0.15) continue;
@@ -581,14 +592,17 @@ Layout make_cave(const std::string& preset, uint64_t seed) {
 Layout make_primitive(const std::string& preset) {
   Layout L;
   L.preset = preset;
-  L.voxel = 0.25;
-  L.adaptivity = 1.0;
+  // Coarse voxels, box faces half-way between voxel centres (exact planes), no adaptivity
+  // (it moves vertices off the faces).
+  L.voxel = 0.5;
+  L.grid_offset = 0.25;
+  L.adaptivity = 0.0;
   L.free_voxel = 0.25;
   L.noise_scale = 0;
   L.start = {0, 0, 1.5};
   L.start_yaw_deg = 0;
   if (preset == "wall") {  // a room whose +x wall stands 10 m ahead of the origin
-    L.boxes.push_back({{-20, -15, 0}, {10, 15, 6}});
+    L.boxes.push_back({{-10, -10, 0}, {10, 10, 5}});
     L.exit = {9, 0, 1.5};
   } else if (preset == "corridor") {  // 2 m wide, 3 m high, 50 m long along +x
     L.boxes.push_back({{-5, -1, 0}, {45, 1, 3}});
@@ -609,7 +623,9 @@ Layout make_primitive(const std::string& preset) {
 
 }  // namespace
 
-std::vector<std::string> preset_names() { return {"paper", "small", "wall", "corridor", "box_room"}; }
+std::vector<std::string> preset_names() {
+  return {"paper", "small", "wall", "corridor", "box_room"};
+}
 
 Layout make_layout(const std::string& preset, uint64_t seed) {
   if (preset == "paper" || preset == "small") return make_cave(preset, seed);
@@ -620,8 +636,8 @@ Layout make_layout(const std::string& preset, uint64_t seed) {
   }
   std::string names;
   for (const auto& n : preset_names()) names += (names.empty() ? "" : ", ") + n;
-  throw InputError(located("", "--preset", "unknown cave preset '" + preset + "' (expected one of: " +
-                                               names + ")"));
+  throw InputError(located(
+      "", "--preset", "unknown cave preset '" + preset + "' (expected one of: " + names + ")"));
 }
 
 double field(const Layout& L, const Vec3& p) {
@@ -655,7 +671,9 @@ Blocks rasterise(const Layout& L, double band) {
       for (int x = 0; x < 8; ++x)
         for (int y = 0; y < 8; ++y)
           for (int z = 0; z < 8; ++z) {
-            const double d = eval_full(L, nullptr, 0, (o[0] + x) * v, (o[1] + y) * v, (o[2] + z) * v);
+            const double d =
+                eval_full(L, nullptr, 0, (o[0] + x) * v + L.grid_offset,
+                          (o[1] + y) * v + L.grid_offset, (o[2] + z) * v + L.grid_offset);
             dst[(x << 6) | (y << 3) | z] = float(std::clamp(d, -band, band));
           }
     });
@@ -700,10 +718,11 @@ Blocks rasterise(const Layout& L, double band) {
     size_t j = i;
     while (j < pairs.size() && pairs[j].first == pairs[i].first) ++j;
     const uint64_t k = pairs[i].first;
-    cands.push_back({{(int32_t((k >> 42) & 0x1FFFFF) - (1 << 20)) * 8,
-                      (int32_t((k >> 21) & 0x1FFFFF) - (1 << 20)) * 8,
-                      (int32_t(k & 0x1FFFFF) - (1 << 20)) * 8},
-                     i, j});
+    cands.push_back(
+        {{(int32_t((k >> 42) & 0x1FFFFF) - (1 << 20)) * 8,
+          (int32_t((k >> 21) & 0x1FFFFF) - (1 << 20)) * 8, (int32_t(k & 0x1FFFFF) - (1 << 20)) * 8},
+         i,
+         j});
     i = j;
   }
   std::vector<uint32_t> items(pairs.size());
@@ -739,7 +758,8 @@ Blocks rasterise(const Layout& L, double band) {
   for (size_t b = 0; b < cands.size(); ++b) {
     if (!keep[b]) continue;
     out.origins.push_back(cands[b].origin);
-    out.values.insert(out.values.end(), vals.begin() + long(b * 512), vals.begin() + long(b * 512 + 512));
+    out.values.insert(out.values.end(), vals.begin() + long(b * 512),
+                      vals.begin() + long(b * 512 + 512));
   }
   return out;
 }

@@ -16,9 +16,9 @@ namespace cavern::cavegen::detail {
 // interpolated linearly along it. Tunnels, pockets, slots and chambers are all made of these.
 struct Seg {
   double ax, ay, bx, by;
-  double fa, fb;  // floor z at a, b
-  double ha, hb;  // height at a, b
-  double wa, wb;  // half width at a, b
+  double fa, fb;           // floor z at a, b
+  double ha, hb;           // height at a, b
+  double wa, wb;           // half width at a, b
   double rc_abs, rc_frac;  // corner radius = min(rc_abs, rc_frac * min(half width, half height))
   double inv_len2;         // 1/|b-a|^2 in xy (0 for a point)
   int group;               // segments of one group are unioned with a hard min
@@ -40,8 +40,8 @@ struct Slot {
 };
 
 struct Chamber {
-  Vec3 centre;  // at mid-height
-  double width; // design width (2 x radius)
+  Vec3 centre;   // at mid-height
+  double width;  // design width (2 x radius)
 };
 
 struct Probe {  // a tunnel cross-section to measure: point at mid-height, horizontal normal
@@ -64,6 +64,7 @@ struct Layout {
   std::array<double, 2> fp_min{}, fp_max{};
   double z_lo = 0, z_hi = 0;  // vertical extent of the free space (with some slack)
   double voxel = 0.25, adaptivity = 0.0, free_voxel = 0.25;
+  double grid_offset = 0;  // voxel (i,j,k) sits at world (i,j,k)*voxel + grid_offset
   double noise_scale = 0;  // 0 for primitives
   double nominal_height = 3.0;
   double tunnel_length = 0;
@@ -74,7 +75,8 @@ struct Layout {
 Layout make_layout(const std::string& preset, uint64_t seed);
 std::vector<std::string> preset_names();
 
-// Leaf blocks (8^3 voxels, OpenVDB leaf-aligned: voxel (i,j,k) sits at world (i,j,k)*voxel)
+// Leaf blocks (8^3 voxels, OpenVDB leaf-aligned: voxel (i,j,k) sits at world
+// (i,j,k)*voxel + grid_offset)
 // with their values: the field clamped to [-band, band], 512 per block in OpenVDB leaf order
 // (offset = (x&7)<<6 | (y&7)<<3 | (z&7)). Blocks wholly deeper than the band are left out.
 struct Blocks {

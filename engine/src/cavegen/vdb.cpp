@@ -17,10 +17,13 @@ void init_once() {
 }
 }  // namespace
 
-Mesh mesh_blocks(const Blocks& blocks, double voxel, double band, double adaptivity) {
+Mesh mesh_blocks(const Blocks& blocks, double voxel, double offset, double band,
+                 double adaptivity) {
   init_once();
   auto grid = openvdb::FloatGrid::create(float(band));
-  grid->setTransform(openvdb::math::Transform::createLinearTransform(voxel));
+  auto xform = openvdb::math::Transform::createLinearTransform(voxel);
+  xform->postTranslate(openvdb::Vec3d(offset, offset, offset));
+  grid->setTransform(xform);
   grid->setGridClass(openvdb::GRID_LEVEL_SET);
   auto& tree = grid->tree();
   for (size_t b = 0; b < blocks.origins.size(); ++b) {

@@ -12,7 +12,7 @@ namespace cavern::cavegen::detail {
 // Builds a level-set FloatGrid from the blocks (negative = free space), fills the signs of
 // the untouched interior, and meshes its zero crossing with tools::volumeToMesh. Quads are
 // split into triangles; the result is not yet canonical (see cavegen.cpp).
-Mesh mesh_blocks(const Blocks& blocks, double voxel, double band, double adaptivity);
+Mesh mesh_blocks(const Blocks& blocks, double voxel, double offset, double band, double adaptivity);
 
 // The exact signed distance to a closed mesh (tools::meshToSignedDistanceField): negative
 // inside the enclosed (free) space. Values beyond the bands saturate at -in_band_m / +ex_band_m.
