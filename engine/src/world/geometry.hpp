@@ -4,6 +4,7 @@
 #define CAVERN_WORLD_GEOMETRY_HPP
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>

@@ -8,8 +8,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <system_error>
+#include <vector>
 
 #include "core/errors.hpp"
 #include "world/world_internal.hpp"
@@ -59,6 +61,76 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
     collect(scene, node->mChildren[c], m, out, nonfinite);
 }
 
+// assimp 5.2 can hang or read past the end on a truncated binary PLY: check the header and
+// that the file holds at least the bytes its elements need (lists counted as triangles).
+void check_ply(const std::string& path, uintmax_t file_size) {
+  std::ifstream f(path, std::ios::binary);
+  std::string line;
+  if (!std::getline(f, line) || line.rfind("ply", 0) != 0) return;  // let assimp report it
+  bool binary = false, have_format = false;
+  struct Element {
+    std::string name;
+    uintmax_t count = 0;
+    uintmax_t fixed = 0;  // bytes per item, lists at their minimum (3 entries)
+  };
+  std::vector<Element> elements;
+  auto type_size = [](const std::string& t) -> int {
+    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" ||
+        t == "float32")
+      return 4;
+    if (t == "double" || t == "float64") return 8;
+    return 0;
+  };
+  bool ended = false;
+  while (std::getline(f, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ls(line);
+    std::string word;
+    ls >> word;
+    if (word == "format") {
+      std::string fmt;
+      ls >> fmt;
+      have_format = true;
+      binary = fmt.rfind("binary", 0) == 0;
+    } else if (word == "element") {
+      Element e;
+      ls >> e.name >> e.count;
+      if (!ls) throw InputError(path + ": malformed PLY header line \"" + line + "\"");
+      elements.push_back(e);
+    } else if (word == "property") {
+      if (elements.empty()) throw InputError(path + ": PLY property before any element");
+      std::string t;
+      ls >> t;
+      if (t == "list") {
+        std::string ct, it;
+        ls >> ct >> it;
+        const int a = type_size(ct), b = type_size(it);
+        if (!a || !b) throw InputError(path + ": PLY list property with unknown type");
+        elements.back().fixed += uintmax_t(a + 3 * b);
+      } else {
+        const int a = type_size(t);
+        if (!a) throw InputError(path + ": PLY property of unknown type \"" + t + "\"");
+        elements.back().fixed += uintmax_t(a);
+      }
+    } else if (word == "end_header") {
+      ended = true;
+      break;
+    }
+  }
+  if (!ended) throw InputError(path + ": truncated PLY header (no end_header)");
+  if (!have_format) throw InputError(path + ": PLY header has no format line");
+  if (!binary) return;
+  const auto data_start = uintmax_t(f.tellg());
+  uintmax_t need = 0;
+  for (const auto& e : elements) need += e.count * e.fixed;
+  if (file_size < data_start + need)
+    throw InputError(path + ": truncated binary PLY: its header declares at least " +
+                     std::to_string(need) + " bytes of data, the file has " +
+                     std::to_string(file_size - std::min(file_size, data_start)));
+}
+
 }  // namespace
 
 TriMesh read_mesh_file(const std::string& path) {
@@ -73,6 +145,8 @@ TriMesh read_mesh_file(const std::string& path) {
   const auto size = fs::file_size(path, ec);
   if (ec) throw InputError(path + ": cannot read mesh file: " + ec.message());
   if (size == 0) throw InputError(path + ": mesh file is empty (0 bytes)");
+
+  if (lower_ext(path) == ".ply") check_ply(path, size);
 
   Assimp::Importer importer;
   // Only triangles matter: drop everything else the importers might build.

@@ -3,6 +3,7 @@
 #define CAVERN_WORLD_SYNTHETIC_HPP
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <string>
 #include <vector>
