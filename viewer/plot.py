@@ -1,0 +1,339 @@
+#!/usr/bin/env python3
+"""Plots of a cavern run folder or comparison folder (run by `cavern plot`).
+
+    plot.py DIR [--out OUT] [--format png|pdf|svg] [--dump-data FILE.json] [--quiet]
+
+Run folder (has timeseries.csv; columns are read by header name, unknown columns ignored):
+  speed.png     desired (vdes_speed) vs filtered (vsafe_speed) vs actual speed over time
+                (the paper's Fig. 1 top); shaded where the backup policy was active
+  barrier.png   h_T (with the h = 0 line) and lambda over time
+  distance.png  ground-truth clearance (clearance_m) and sensed cloud distance (cloud_dist_m)
+  coverage.png  coverage over time: a `coverage` column of timeseries.csv, else coverage.csv
+                (t,coverage); only when present
+  timing.png    filter chain time per control tick (timing.csv t,filter_us); when present
+
+Comparison folder (has comparison.json, written by `cavern compare`):
+  {"runs": [{"scenario": str, "variant": str|null, "seed": int, "summary": {...}|absent,
+             "dir": str|absent}, ...], ...}
+  A run without "summary" has it read from <dir>/summary.json (dir relative to the
+  comparison folder). Unknown keys are ignored. One figure per metric, metric_<key>.png:
+  scenarios on the x axis, one bar per variant (mean over seeds) with each seed as a dot.
+  Metrics: the numeric and boolean summary keys (nested objects flattened as a.b), in the
+  order of DESIGN.md's summary table first.
+
+--dump-data writes the exact series handed to matplotlib as JSON (NaN as null):
+  {"kind": "run"|"comparison", "dir": ..., "figures": {NAME: {"file": ..., "series": {...}}}}
+  for a run, series are {"t": [...], <label>: [...]}; for a comparison each figure has
+  "scenarios", "variants" and "values": {variant: {scenario: [per-seed values]}}.
+
+Exit codes: 0 ok, 2 bad input ("file: what was expected" on stderr), 1 other failures.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+
+class InputError(Exception):
+    pass
+
+
+def fnum(s):
+    s = s.strip()
+    if s in ("", "nan", "NaN", "-nan", "null"):
+        return math.nan
+    return float(s)
+
+
+def read_csv(path):
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: missing (a CSV file with a header row)")
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    rows = [r for r in rows if any(c.strip() for c in r)]
+    if not rows:
+        raise InputError(f"{path}: empty, expected a header row")
+    names = [c.strip() for c in rows[0]]
+    cols = {n: [] for n in names}
+    for i, r in enumerate(rows[1:], start=2):
+        if len(r) != len(names):
+            raise InputError(f"{path}: line {i}: expected {len(names)} fields as in the header, "
+                             f"got {len(r)}")
+        for n, c in zip(names, r):
+            try:
+                cols[n].append(fnum(c))
+            except ValueError:
+                raise InputError(f"{path}: line {i}, column '{n}': expected a number, got '{c}'")
+    return cols
+
+
+def read_json(path):
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: missing (JSON)")
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except json.JSONDecodeError as e:
+        raise InputError(f"{path}: line {e.lineno}, column {e.colno}: {e.msg}")
+
+
+def clean(v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def clean_list(xs):
+    return [clean(float(x)) for x in xs]
+
+
+def setup_mpl():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    plt.rcParams.update({"figure.dpi": 110, "axes.grid": True, "grid.alpha": 0.3,
+                         "font.size": 9})
+    return plt
+
+
+# ---------------------------------------------------------------- run folder
+
+def plot_run(d, out, fmt, plt):
+    ts_path = os.path.join(d, "timeseries.csv")
+    ts = read_csv(ts_path)
+    if "t" not in ts:
+        raise InputError(f"{ts_path}: expected a column named 't' in the header row")
+    t = ts["t"]
+    if not t:
+        raise InputError(f"{ts_path}: expected at least one data row")
+    summary = read_json(os.path.join(d, "summary.json"))
+    name = summary.get("scenario", os.path.basename(os.path.normpath(d)))
+    if summary.get("variant"):
+        name += f" / {summary['variant']}"
+    figs = {}
+
+    def col(n):
+        return ts.get(n)
+
+    def save(fig, key, series):
+        path = os.path.join(out, f"{key}.{fmt}")
+        fig.savefig(path, bbox_inches="tight")
+        plt.close(fig)
+        figs[key] = {"file": path, "series": {k: clean_list(v) for k, v in series.items()}}
+
+    # 1. desired vs filtered speed (paper Fig. 1 top)
+    series = {"t": t}
+    for label, c in (("desired", "vdes_speed"), ("filtered", "vsafe_speed"), ("actual", "speed")):
+        if col(c) is not None:
+            series[label] = col(c)
+    if len(series) > 1:
+        fig, ax = plt.subplots(figsize=(8, 3.2))
+        styles = {"desired": dict(color="tab:blue", lw=1.4, ls="--"),
+                  "filtered": dict(color="tab:red", lw=1.4),
+                  "actual": dict(color="0.35", lw=0.9, alpha=0.8)}
+        for k, v in series.items():
+            if k != "t":
+                ax.plot(t, v, label=k, **styles[k])
+        ba = col("backup_active")
+        if ba is not None and any(b > 0.5 for b in ba if math.isfinite(b)):
+            ax.fill_between(t, 0, 1, where=[b > 0.5 for b in ba], color="orange", alpha=0.15,
+                            transform=ax.get_xaxis_transform(), label="backup active")
+            series["backup_active"] = ba
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("speed (m/s)")
+        ax.set_title(f"{name}: desired vs filtered speed")
+        ax.legend(loc="upper right", fontsize=8)
+        save(fig, "speed", series)
+
+    # 2. h_T and lambda
+    if col("h_T") is not None or col("lambda") is not None:
+        series = {"t": t}
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 4.5), sharex=True)
+        if col("h_T") is not None:
+            series["h_T"] = col("h_T")
+            a1.plot(t, col("h_T"), color="tab:green", lw=1.2, label="h_T")
+            a1.axhline(0, color="k", lw=0.8, ls=":")
+        a1.set_ylabel("h_T (m)")
+        a1.set_title(f"{name}: barrier at the end of the backup trajectory, and lambda")
+        if col("lambda") is not None:
+            series["lambda"] = col("lambda")
+            a2.plot(t, col("lambda"), color="tab:purple", lw=1.2, label="lambda")
+        a2.set_ylim(-0.05, 1.05)
+        a2.set_ylabel("lambda")
+        a2.set_xlabel("time (s)")
+        save(fig, "barrier", series)
+
+    # 3. clearance and cloud distance
+    if col("clearance_m") is not None or col("cloud_dist_m") is not None:
+        series = {"t": t}
+        fig, ax = plt.subplots(figsize=(8, 3.2))
+        if col("clearance_m") is not None:
+            series["clearance"] = col("clearance_m")
+            ax.plot(t, col("clearance_m"), color="tab:brown", lw=1.2,
+                    label="ground-truth clearance")
+        if col("cloud_dist_m") is not None:
+            series["cloud_distance"] = col("cloud_dist_m")
+            ax.plot(t, col("cloud_dist_m"), color="tab:cyan", lw=1.0,
+                    label="distance to sensed cloud")
+        ax.axhline(0, color="k", lw=0.8, ls=":")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("distance (m)")
+        ax.set_title(f"{name}: clearance (sphere surface to mesh / to cloud)")
+        ax.legend(loc="upper right", fontsize=8)
+        save(fig, "distance", series)
+
+    # 4. coverage
+    cov_t, cov = None, None
+    if col("coverage") is not None:
+        cov_t, cov = t, col("coverage")
+    elif os.path.isfile(os.path.join(d, "coverage.csv")):
+        c = read_csv(os.path.join(d, "coverage.csv"))
+        if "t" not in c or "coverage" not in c:
+            raise InputError(f"{os.path.join(d, 'coverage.csv')}: expected columns t,coverage")
+        cov_t, cov = c["t"], c["coverage"]
+    if cov is not None:
+        fig, ax = plt.subplots(figsize=(8, 3.2))
+        ax.plot(cov_t, cov, color="tab:olive", lw=1.4)
+        ax.set_ylim(0, 1.02)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("coverage")
+        ax.set_title(f"{name}: explored share of the free space")
+        save(fig, "coverage", {"t": cov_t, "coverage": cov})
+
+    # 5. filter timing
+    tp = os.path.join(d, "timing.csv")
+    if os.path.isfile(tp):
+        tm = read_csv(tp)
+        if "t" in tm and "filter_us" in tm and tm["t"]:
+            fig, ax = plt.subplots(figsize=(8, 3.2))
+            ax.plot(tm["t"], tm["filter_us"], color="tab:gray", lw=0.6)
+            ax.set_xlabel("time (s)")
+            ax.set_ylabel("filter chain (us)")
+            ax.set_title(f"{name}: filter time per control tick")
+            save(fig, "timing", {"t": tm["t"], "filter_us": tm["filter_us"]})
+    return figs
+
+
+# ---------------------------------------------------------------- comparison folder
+
+PREFERRED = ["collided", "collisions", "min_clearance_m", "min_cloud_distance_m", "min_barrier",
+             "mean_desired_speed_mps", "mean_speed_mps", "max_speed_mps", "intervention_mean",
+             "coverage", "explored_time_s", "distance_flown_m", "plugin_faults",
+             "filter_call_us.p50", "filter_call_us.p99", "filter_call_us.max", "rtf",
+             "sim_time_s", "wall_time_s"]
+SKIP = {"seed", "cavern_version", "scans", "scans_saved"}
+
+
+def flatten(summary, prefix=""):
+    out = {}
+    for k, v in summary.items():
+        key = prefix + k
+        if isinstance(v, dict):
+            out.update(flatten(v, key + "."))
+        elif isinstance(v, bool):
+            out[key] = 1.0 if v else 0.0
+        elif isinstance(v, (int, float)):
+            out[key] = float(v)
+        elif v is None:
+            out[key] = math.nan
+    return out
+
+
+def plot_comparison(d, out, fmt, plt):
+    cpath = os.path.join(d, "comparison.json")
+    comp = read_json(cpath)
+    if not isinstance(comp, dict) or not isinstance(comp.get("runs"), list):
+        raise InputError(f"{cpath}: /runs: expected an array of "
+                         "{scenario, variant, seed, summary, dir}")
+    records = []
+    for i, r in enumerate(comp["runs"]):
+        if not isinstance(r, dict):
+            raise InputError(f"{cpath}: /runs/{i}: expected an object")
+        summ = r.get("summary")
+        if not isinstance(summ, dict):
+            rd = r.get("dir")
+            if not isinstance(rd, str):
+                raise InputError(f"{cpath}: /runs/{i}: expected 'summary' or 'dir'")
+            summ = read_json(os.path.join(rd if os.path.isabs(rd) else os.path.join(d, rd),
+                                          "summary.json"))
+        scen = str(r.get("scenario") or summ.get("scenario") or "?")
+        var = r.get("variant", summ.get("variant"))
+        var = "(base)" if var in (None, "") else str(var)
+        records.append((scen, var, r.get("seed", summ.get("seed")), flatten(summ)))
+    scenarios = sorted({s for s, _, _, _ in records})
+    variants = []
+    for _, v, _, _ in records:
+        if v not in variants:
+            variants.append(v)
+    keys = set()
+    for *_, m in records:
+        keys.update(k for k in m if k not in SKIP and not k.startswith("cpu_s"))
+    metrics = [k for k in PREFERRED if k in keys] + sorted(k for k in keys if k not in PREFERRED)
+    figs = {}
+    n_v = max(1, len(variants))
+    width = 0.8 / n_v
+    cmap = plt.get_cmap("tab10")
+    for key in metrics:
+        values = {v: {s: [] for s in scenarios} for v in variants}
+        for s, v, _, m in records:
+            values[v][s].append(m.get(key, math.nan))
+        fig, ax = plt.subplots(figsize=(max(5, 1.4 * len(scenarios) * n_v / 2 + 3), 3.4))
+        for j, v in enumerate(variants):
+            xs, means = [], []
+            for i, s in enumerate(scenarios):
+                vals = [x for x in values[v][s] if math.isfinite(x)]
+                x = i - 0.4 + width * (j + 0.5)
+                xs.append(x)
+                means.append(sum(vals) / len(vals) if vals else math.nan)
+                ax.scatter([x] * len(vals), vals, color="k", s=8, zorder=3)
+            ax.bar(xs, [m if math.isfinite(m) else 0 for m in means], width * 0.9, label=v,
+                   color=cmap(j % 10), alpha=0.85)
+        ax.set_xticks(range(len(scenarios)))
+        ax.set_xticklabels(scenarios, rotation=20, ha="right")
+        ax.set_ylabel(key)
+        ax.set_title(f"{key} by variant (bars: mean over seeds, dots: seeds)")
+        ax.legend(fontsize=8)
+        fname = "metric_" + key.replace(".", "_")
+        path = os.path.join(out, f"{fname}.{fmt}")
+        fig.savefig(path, bbox_inches="tight")
+        plt.close(fig)
+        figs[fname] = {"file": path, "metric": key, "scenarios": scenarios, "variants": variants,
+                       "values": {v: {s: clean_list(values[v][s]) for s in scenarios}
+                                  for v in variants}}
+    return figs
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("dir")
+    ap.add_argument("--out")
+    ap.add_argument("--format", default="png", choices=["png", "pdf", "svg"])
+    ap.add_argument("--dump-data")
+    ap.add_argument("--quiet", action="store_true")
+    a = ap.parse_args()
+    try:
+        if not os.path.isdir(a.dir):
+            raise InputError(f"{a.dir}: expected a run folder or a comparison folder")
+        out = a.out or os.path.join(a.dir, "plots")
+        os.makedirs(out, exist_ok=True)
+        plt = setup_mpl()
+        if os.path.isfile(os.path.join(a.dir, "comparison.json")):
+            kind, figs = "comparison", plot_comparison(a.dir, out, a.format, plt)
+        else:
+            kind, figs = "run", plot_run(a.dir, out, a.format, plt)
+        if a.dump_data:
+            with open(a.dump_data, "w") as f:
+                json.dump({"kind": kind, "dir": a.dir, "figures": figs}, f)
+        if not a.quiet:
+            for k, v in figs.items():
+                print(f"plot: {v['file']}")
+    except InputError as e:
+        print(f"cavern: error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
