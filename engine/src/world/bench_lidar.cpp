@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -68,11 +69,21 @@ Eigen::Vector3d find_inside(const World& w) {
   throw std::runtime_error("bench lidar: found no point inside the mesh; pass a position");
 }
 
-double time_scans(Lidar& lidar, const Eigen::Isometry3d& pose, int scans, Scan& out) {
+double cpu_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+// Wall seconds; *cpu gets the process CPU seconds over the same scans.
+double time_scans(Lidar& lidar, const Eigen::Isometry3d& pose, int scans, Scan& out, double* cpu) {
+  const double c0 = cpu_now();
   const auto t0 = Clock::now();
   for (int i = 0; i < scans; ++i)
     lidar.scan_into(out, i * lidar.period(), [&](double) { return pose; });
-  return since(t0);
+  const double wall = since(t0);
+  *cpu = cpu_now() - c0;
+  return wall;
 }
 }  // namespace
 
@@ -102,6 +113,9 @@ BenchLidarResult bench_lidar(const BenchLidarOptions& opt) {
   r.bullet_s = st.bullet_s;
   r.fcl_s = st.fcl_s;
   r.memory_bytes = world->memory_bytes();
+  r.mesh_bytes = st.mesh_bytes;
+  r.bullet_bytes = st.bullet_bytes;
+  r.fcl_bytes = st.fcl_bytes;
   if (opt.position)
     r.position = *opt.position;
   else if (!opt.mesh.empty())
@@ -119,18 +133,23 @@ BenchLidarResult bench_lidar(const BenchLidarOptions& opt) {
   base.scan_into(ref, 0, [&](double) { return pose; });  // warm-up (builds the world)
   r.rays_per_scan = ref.rays;
   const double total = double(ref.rays) * scans;
-  r.baseline_rays_s = total / time_scans(base, pose, scans, ref);
+  double cpu = 0;
+  r.baseline_rays_s = total / time_scans(base, pose, scans, ref, &cpu);
+  r.baseline_rays_cpu_s = total / cpu;
 
   Lidar pr(cfg, world, 1, 1);
   pr.set_ray_method(RayMethod::PerformRaycast);
   Scan s;
-  r.perform_raycast_rays_s = total / time_scans(pr, pose, scans, s);
+  r.perform_raycast_rays_s = total / time_scans(pr, pose, scans, s, &cpu);
+  r.perform_raycast_rays_cpu_s = total / cpu;
 
   Lidar fast1(cfg, world, 1, 1);
-  r.fast_1t_rays_s = total / time_scans(fast1, pose, scans, s);
+  r.fast_1t_rays_s = total / time_scans(fast1, pose, scans, s, &cpu);
+  r.fast_1t_rays_cpu_s = total / cpu;
   Lidar fastn(cfg, world, opt.threads, 1);
   r.threads = fastn.threads();
-  r.fast_all_rays_s = total / time_scans(fastn, pose, scans, s);
+  r.fast_all_rays_s = total / time_scans(fastn, pose, scans, s, &cpu);
+  r.fast_all_rays_cpu_s = total / cpu;
 
   // Same hits as the baseline?
   size_t ia = 0, ib = 0;
@@ -162,7 +181,9 @@ std::string BenchLidarResult::text() const {
     << "load: " << load_s << " s until rays can be cast (read " << read_s << " s, Bullet BVH "
     << bullet_s << " s); FCL BVH " << fcl_s << " s in the background\n"
     << "memory: " << double(memory_bytes) / 1048576.0 << " MiB (mesh + BVHs), RSS growth "
-    << double(rss_delta_bytes) / 1048576.0 << " MiB\n"
+    << double(rss_delta_bytes) / 1048576.0 << " MiB (mesh " << double(mesh_bytes) / 1048576.0
+    << ", Bullet BVH " << double(bullet_bytes) / 1048576.0 << ", FCL "
+    << double(fcl_bytes) / 1048576.0 << " MiB)\n"
     << "sensor at (" << position.x() << ", " << position.y() << ", " << position.z() << "), "
     << rays_per_scan << " rays a scan, " << 100 * hit_fraction << "% hits, median range "
     << median_range_m << " m\n";
@@ -180,6 +201,9 @@ std::string BenchLidarResult::text() const {
   line("ordered BVH traversal, 1 thread:                ", fast_1t_rays_s);
   o << "  ordered BVH traversal, " << threads << " threads:";
   line("               ", fast_all_rays_s);
+  o << "rays per CPU-second (load-independent): baseline " << baseline_rays_cpu_s
+    << ", performRaycast " << perform_raycast_rays_cpu_s << ", ordered 1 thread "
+    << fast_1t_rays_cpu_s << ", ordered " << threads << " threads " << fast_all_rays_cpu_s << "\n";
   o << "mismatches vs baseline: " << mismatches << " rays\n";
   return o.str();
 }
@@ -199,6 +223,10 @@ std::string BenchLidarResult::json() const {
                    {"perform_raycast_rays_s", perform_raycast_rays_s},
                    {"fast_1t_rays_s", fast_1t_rays_s},
                    {"fast_all_rays_s", fast_all_rays_s},
+                   {"baseline_rays_cpu_s", baseline_rays_cpu_s},
+                   {"perform_raycast_rays_cpu_s", perform_raycast_rays_cpu_s},
+                   {"fast_1t_rays_cpu_s", fast_1t_rays_cpu_s},
+                   {"fast_all_rays_cpu_s", fast_all_rays_cpu_s},
                    {"speedup_all_vs_baseline", fast_all_rays_s / baseline_rays_s},
                    {"mismatches", mismatches},
                    {"hit_fraction", hit_fraction},

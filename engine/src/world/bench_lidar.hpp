@@ -23,7 +23,8 @@ struct BenchLidarResult {
   std::string mesh;
   size_t triangles = 0;
   double load_s = 0, read_s = 0, bullet_s = 0, fcl_s = 0;
-  size_t memory_bytes = 0;   // World::memory_bytes()
+  size_t memory_bytes = 0;  // World::memory_bytes()
+  size_t mesh_bytes = 0, bullet_bytes = 0, fcl_bytes = 0;
   long rss_delta_bytes = 0;  // resident set growth over the load
   Eigen::Vector3d position{0, 0, 0};
   size_t rays_per_scan = 0;
@@ -32,7 +33,10 @@ struct BenchLidarResult {
   double perform_raycast_rays_s = 0;  // btBvhTriangleMeshShape::performRaycast, 1 thread
   double fast_1t_rays_s = 0;          // ordered traversal, 1 thread
   double fast_all_rays_s = 0;         // ordered traversal, all threads
-  size_t mismatches = 0;              // rays whose hit differs from the baseline by > 1e-6 m
+  // The same per process CPU-second (independent of other load on a shared machine).
+  double baseline_rays_cpu_s = 0, perform_raycast_rays_cpu_s = 0, fast_1t_rays_cpu_s = 0,
+         fast_all_rays_cpu_s = 0;
+  size_t mismatches = 0;  // rays whose hit differs from the baseline by > 1e-6 m
   double hit_fraction = 0, median_range_m = 0;
   std::string text() const;  // human-readable report
   std::string json() const;
