@@ -107,7 +107,7 @@ TEST(Monitor, GrazingTheWall) {
       EXPECT_TRUE(std::isnan(m.first_collision_t()));
     EXPECT_NEAR(m.last_clearance(), Brute{*w}.point(p.back()) - r, 1e-12);
     // Scheduled: far fewer full FCL queries than steps.
-    EXPECT_LT(m.stats().fcl_distance, 40u) << miss;
+    EXPECT_LT(m.stats().fcl_distance, 200u) << miss;  // 2000 steps: < 1 in 10
   }
 }
 

@@ -7,6 +7,13 @@
 
 namespace cavern {
 
+namespace {
+// Caches are built only where the centre is at most this far from the mesh (m).
+constexpr double kCacheMaxDistance = 1.0;
+// Far caches (beyond kCacheMaxDistance) are given up once one holds more triangles than this.
+constexpr size_t kFarCacheMaxTriangles = 2000;
+}  // namespace
+
 Monitor::Monitor(std::shared_ptr<const World> world, double radius)
     : world_(std::move(world)), radius_(radius) {
   if (!world_) throw std::invalid_argument("Monitor: no world");
@@ -25,9 +32,12 @@ bool Monitor::covers(const Eigen::Vector3d& x) const {
 
 void Monitor::build_cache(const Eigen::Vector3d& centre, double d_centre) const {
   ++stats_.cache_builds;
-  // Valid for R of travel: about 0.1 s at the speed bound, at least the radius (needed for the
-  // swept check to be exact) and 0.25 m, at most 2 m.
-  const double R = std::max({radius_, 0.25, std::min(2.0, 0.1 * max_speed_)});
+  // Valid for R of travel: about 0.05 s at the speed bound, at least the radius (needed for the
+  // swept check to be exact) and 0.25 m, at most 1 m.
+  // Far from the walls the cache holds the shell d0 .. d0 + 2R: keep R small there.
+  const double R = d_centre > kCacheMaxDistance
+                       ? std::max(radius_, 0.25)
+                       : std::max({radius_, 0.25, std::min(1.0, 0.05 * max_speed_)});
   const double gather = (d_centre + 2 * R) * (1 + 1e-9) + 1e-9;
   world_->triangles_within(centre, gather, scratch_);
   cache_.clear();
@@ -38,6 +48,10 @@ void Monitor::build_cache(const Eigen::Vector3d& centre, double d_centre) const 
   }
   std::sort(cache_.begin(), cache_.end(),
             [](const CachedTri& a, const CachedTri& b) { return a.dc < b.dc; });
+  // A far cache that gathered many triangles (enclosing geometry: a tunnel seen from its axis)
+  // costs more than the FCL distances it saves: stop building far caches.
+  if (d_centre > kCacheMaxDistance && cache_.size() > kFarCacheMaxTriangles)
+    cheap_far_caches_ = false;
   cache_c_ = centre;
   cache_R_ = R;
   has_cache_ = true;
@@ -50,7 +64,9 @@ double Monitor::exact_point(const Eigen::Vector3d& x) const {
   double d;
   if (!covers(x)) {
     d = fcl_distance(x);
-    build_cache(x, d);
+    // Far from the walls a cache would hold every triangle within d + 2R: not worth it; such
+    // queries are rare once the minimum clearance is small (the bound skips them).
+    if (d <= kCacheMaxDistance || cheap_far_caches_) build_cache(x, d);
   } else {
     ++stats_.point_queries;
     const double dx = (x - cache_c_).norm();
@@ -75,6 +91,7 @@ bool Monitor::segment_touches(const Eigen::Vector3d& a, const Eigen::Vector3d& b
     if (!covers(x0) || !covers(x1)) {
       const double d = fcl_distance(x1);
       anchor(x1, d);
+      if (d - (x1 - x0).norm() > radius_) continue;  // this piece cannot touch
       build_cache(x1, d);
     }
     ++stats_.segment_queries;

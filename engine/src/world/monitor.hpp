@@ -10,7 +10,9 @@
 // "no contact" and "cannot lower the minimum clearance" cost a few flops. Otherwise the
 // monitor uses a local triangle cache (all triangles within d0 + 2R of a centre c, gathered
 // with one FCL distance and one FCL collide() and sorted by distance from c), which is exact
-// for every point and segment within R of c; it is rebuilt when the vehicle leaves it.
+// for every point and segment within R of c; it is rebuilt when the vehicle leaves it. Far from
+// the walls (more than 1 m) caches use a small R, and once one of them turns out large (the
+// walls enclose the point) exact point queries there use one FCL distance each instead.
 //
 // min_clearance() is the exact minimum over the step end points (and the first p_prev) of
 // distance(centre, mesh) - radius: the surface-to-mesh clearance, negative while the centre is
@@ -88,6 +90,7 @@ class Monitor {
   mutable bool has_anchor_ = false;
   // Local triangle cache.
   mutable bool has_cache_ = false;
+  mutable bool cheap_far_caches_ = true;
   mutable Eigen::Vector3d cache_c_{0, 0, 0};
   mutable double cache_R_ = 0;
   mutable std::vector<CachedTri> cache_;
