@@ -4,10 +4,13 @@
 #include <iostream>
 
 #include "campaign/campaign.hpp"
+#include "cavegen/cavegen.hpp"
+#include "core/cave_cache.hpp"
 #include "core/errors.hpp"
 #include "core/plugins.hpp"
 #include "core/scenario.hpp"
 #include "core/sim.hpp"
+#include "world/bench_lidar.hpp"
 
 namespace cavern {
 namespace {
@@ -198,6 +201,63 @@ class CompareCommand : public Command {
   bool no_progress_ = false;
 };
 
+class CavegenCommand : public Command {
+ public:
+  void add_to(CLI::App& app) override {
+    sub_ = app.add_subcommand("cavegen",
+                              "generate a cave or a primitive world as a PLY mesh "
+                              "(+ .json sidecar and .free ground-truth grid)");
+    sub_->add_option("--preset", preset_, "paper | small | wall | corridor | box_room")->required();
+    sub_->add_option("--seed", seed_, "generator seed")->check(CLI::NonNegativeNumber);
+    sub_->add_option("--out", out_, "output PLY file")->required();
+  }
+  int run() override {
+    cavegen::Result r = cavegen::generate(preset_, static_cast<uint64_t>(seed_), out_);
+    std::printf(
+        "%s seed %llu: %zu triangles, %.1f MB, %.1f s; footprint %.0f x %.0f m, "
+        "tunnels %.0f m, widths %.2f..%.2f m, heights %.2f..%.2f m, %zu free voxels; "
+        "entrance->exit %s\n",
+        r.preset.c_str(), static_cast<unsigned long long>(r.seed), r.triangles,
+        static_cast<double>(r.ply_bytes) / 1e6, r.seconds, r.footprint_max[0] - r.footprint_min[0],
+        r.footprint_max[1] - r.footprint_min[1], r.tunnel_length_m, r.min_width_m, r.max_width_m,
+        r.height_min_m, r.height_max_m, r.free_voxels,
+        r.entrance_to_exit ? "connected" : "NOT connected");
+    std::printf("wrote %s, %s, %s\n", r.ply_path.c_str(), r.json_path.c_str(), r.free_path.c_str());
+    return 0;
+  }
+
+ private:
+  std::string preset_, out_;
+  long seed_ = 1;
+};
+
+class BenchCommand : public Command {
+ public:
+  void add_to(CLI::App& app) override {
+    sub_ = app.add_subcommand("bench",
+                              "measure sensing costs (lidar); filter and mapping "
+                              "benchmarks are Google Benchmark programs (see README)");
+    sub_->add_option("what", what_, "lidar | all")->check(CLI::IsMember({"lidar", "all"}));
+    sub_->add_option("--mesh", opt_.mesh,
+                     "mesh to scan in (default: the paper cave, generated "
+                     "and cached on first use)");
+    sub_->add_option("--scans", opt_.scans, "scans per method")->check(CLI::PositiveNumber);
+    sub_->add_option("--threads", opt_.threads, "threads for the parallel caster (0 = all)");
+    sub_->add_flag("--json", json_, "print JSON");
+  }
+  int run() override {
+    if (opt_.mesh.empty()) opt_.mesh = ensure_cave("paper", 1).ply;
+    BenchLidarResult r = bench_lidar(opt_);
+    std::printf("%s\n", json_ ? r.json().c_str() : r.text().c_str());
+    return 0;
+  }
+
+ private:
+  std::string what_ = "lidar";
+  BenchLidarOptions opt_;
+  bool json_ = false;
+};
+
 }  // namespace
 
 std::vector<std::unique_ptr<Command>> make_commands() {
@@ -206,6 +266,8 @@ std::vector<std::unique_ptr<Command>> make_commands() {
   v.push_back(std::make_unique<ValidateCommand>());
   v.push_back(std::make_unique<PluginsCommand>());
   v.push_back(std::make_unique<CompareCommand>());
+  v.push_back(std::make_unique<CavegenCommand>());
+  v.push_back(std::make_unique<BenchCommand>());
 #ifdef CAVERN_HAS_VIEWER
   viewer::register_commands(v);
 #endif

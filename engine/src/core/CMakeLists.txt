@@ -4,5 +4,6 @@ target_sources(cavern_engine PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/plugins.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/scenario.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sensing_null.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/sensing_factory_tmp.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/sensing_world.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/cave_cache.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sim.cpp)

@@ -222,7 +222,15 @@ class Parser {
         sc.filters.push_back(plugin((*f)[i], "/filters/" + std::to_string(i)));
     }
     if (const Json* s = child(d, "sensors")) {
-      only_keys(*s, "/sensors", {"lidar"});
+      only_keys(*s, "/sensors", {"lidar", "obstacles"});
+      if (const Json* o = child(*s, "obstacles")) {
+        only_keys(*o, "/sensors/obstacles", {"keep_scans"});
+        if (const Json* k = child(*o, "keep_scans")) {
+          if (!k->is_number_integer() || k->get<long long>() < 1 || k->get<long long>() > 100)
+            fail("/sensors/obstacles/keep_scans", "expected an integer in [1, 100]");
+          sc.keep_scans = k->get<int>();
+        }
+      }
       if (const Json* l = child(*s, "lidar")) {
         if (!l->is_object()) fail("/sensors/lidar", "expected an object");
         sc.lidar = *l;
@@ -282,6 +290,7 @@ class Parser {
       StartJ st = table(start_table(), *s, "/world/start");
       out.start_position = st.position;
       out.start_yaw_deg = st.yaw_deg;
+      out.start_given = true;
     }
     if (const Json* g = child(w, "free_grid")) {
       if (!g->is_string()) fail("/world/free_grid", "expected a file path (string)");
@@ -321,7 +330,8 @@ Json Scenario::resolved() const {
       w["cave"] = {{"preset", world.cave_preset}, {"seed", world.cave_seed}};
     w["transform"] = {
         {"translation", world.translation}, {"rpy_deg", world.rpy_deg}, {"scale", world.scale}};
-    w["start"] = {{"position", world.start_position}, {"yaw_deg", world.start_yaw_deg}};
+    if (world.start_given || world.cave_preset.empty())
+      w["start"] = {{"position", world.start_position}, {"yaw_deg", world.start_yaw_deg}};
     if (!world.free_grid.empty()) w["free_grid"] = world.free_grid;
     j["world"] = w;
   } else {
@@ -329,7 +339,7 @@ Json Scenario::resolved() const {
         {"start", {{"position", world.start_position}, {"yaw_deg", world.start_yaw_deg}}}};
   }
   j["vehicle"] = plugin_json(vehicle);
-  if (lidar) j["sensors"] = {{"lidar", *lidar}};
+  if (lidar) j["sensors"] = {{"lidar", *lidar}, {"obstacles", {{"keep_scans", keep_scans}}}};
   j["uncertainty"] = {{"estimate_bound", estimate_table().to_json(estimate)},
                       {"disturbance", disturbance_table().to_json(disturbance)}};
   j["planner"] = plugin_json(planner);

@@ -31,7 +31,8 @@ struct WorldConfig {
   double scale = 1.0;
   std::vector<double> start_position{0, 0, 1.5};
   double start_yaw_deg = 0.0;
-  std::string free_grid;  // optional ground-truth free-space grid (absolute path)
+  bool start_given = false;  // false: a generated cave's own start pose is used
+  std::string free_grid;     // optional ground-truth free-space grid (absolute path)
 };
 
 struct EstimateBound {
@@ -75,6 +76,7 @@ struct Scenario {
   PluginSpec planner;
   std::vector<PluginSpec> filters;
   std::optional<Json> lidar;  // validated by the LIDAR's own table
+  int keep_scans = 1;         // sensors.obstacles.keep_scans: scans in the filters' cloud
   EstimateBound estimate;
   DisturbanceConfig disturbance;
   StopConfig stop;

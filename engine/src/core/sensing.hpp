@@ -5,13 +5,14 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "cavern/plugin_abi.h"
 #include "core/scenario.hpp"
 
 namespace cavern {
 
-struct MonitorStats {
+struct GroundTruth {
   bool enabled = false;
   bool collided = false;
   int collisions = 0;              // contact episodes
@@ -34,7 +35,10 @@ class Sensing {
   virtual const cavern_obstacles* obstacles() const = 0;
   // Ground truth between two physics positions; max_speed bounds the speed over the step.
   virtual void monitor_step(double t, const double* p_prev, const double* p, double max_speed) = 0;
-  virtual MonitorStats monitor() const = 0;
+  // Cheap: no distance query.
+  virtual GroundTruth monitor() const = 0;
+  // Exact clearance (sphere surface to mesh) at the latest step; NaN without a world.
+  virtual double clearance_now() const = 0;
   // Writes the latest scan as binary PLY.
   virtual void save_scan(const std::string& path) const = 0;
   // Number of scans completed so far.
@@ -44,6 +48,10 @@ class Sensing {
   virtual double cpu_monitor_s() const = 0;
   // Triangles in the loaded world (0 without one).
   virtual size_t triangles() const = 0;
+  // A generated cave's start pose (position m, yaw deg); false when the world has none.
+  virtual bool start_pose(double* position, double* yaw_deg) const = 0;
+  // Centres of the ground-truth free-space voxels (3 per voxel) for coverage; empty if none.
+  virtual const std::vector<double>& free_centres() const = 0;
 };
 
 // The world of a scenario (mesh or generated cave), its LIDAR and monitor.

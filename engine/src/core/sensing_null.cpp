@@ -24,15 +24,19 @@ class NullSensing final : public Sensing {
   const cavern_scan* poll_scan(double) override { return nullptr; }
   const cavern_obstacles* obstacles() const override { return &obs_; }
   void monitor_step(double, const double*, const double*, double) override {}
-  MonitorStats monitor() const override { return {}; }
+  GroundTruth monitor() const override { return {}; }
+  double clearance_now() const override { return NAN; }
   void save_scan(const std::string&) const override {}
   long scans() const override { return 0; }
   double cpu_lidar_s() const override { return 0; }
   double cpu_monitor_s() const override { return 0; }
   size_t triangles() const override { return 0; }
+  bool start_pose(double*, double*) const override { return false; }
+  const std::vector<double>& free_centres() const override { return none_; }
 
  private:
   cavern_obstacles obs_{};
+  std::vector<double> none_;
 };
 
 }  // namespace

@@ -204,11 +204,15 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   const long log_every = std::max(1L, std::lround(1.0 / (sc.output.log_rate_hz * dt)));
 
   double x[CAVERN_MAX_STATE] = {0}, xhat[CAVERN_MAX_STATE] = {0}, u[CAVERN_MAX_INPUT] = {0};
+  double start_pos[3] = {0, 0, 0}, start_yaw = 0;
   {
     const auto& p = sc.world.start_position;
-    const double pos[3] = {p[0], p[1], p[2]};
-    if (vvt->hover_state(plant.self(), pos, sc.world.start_yaw_deg * kDeg, x) != 0 ||
-        !all_finite(x, n))
+    double pos[3] = {p[0], p[1], p[2]};
+    double yaw_deg = sc.world.start_yaw_deg;
+    if (!sc.world.start_given) sensing->start_pose(pos, &yaw_deg);
+    std::copy(pos, pos + 3, start_pos);
+    start_yaw = yaw_deg;
+    if (vvt->hover_state(plant.self(), pos, yaw_deg * kDeg, x) != 0 || !all_finite(x, n))
       throw RuntimeError("vehicle " + sc.vehicle.plugin +
                          ": hover_state failed: " + plant.last_error());
   }
@@ -440,12 +444,12 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       sum_speed += sp;
       sum_des += norm3(v_des);
       ++n_log;
-      MonitorStats ms = sensing->monitor();
+      GroundTruth ms = sensing->monitor();
       ts << t << x[0] << x[1] << x[2] << x[3] << x[4] << x[5] << sp;
       if (att >= 0) ts << x[att] << x[att + 1] << x[att + 2];
       ts << v_des[0] << v_des[1] << v_des[2] << v_des[3] << norm3(v_des) << v_cmd[0] << v_cmd[1]
          << v_cmd[2] << v_cmd[3] << norm3(v_cmd) << d[0] << d[1] << d[2] << h_T << lambda;
-      ts.integer(backup_active) << cloud_dist << ms.last_clearance_m;
+      ts.integer(backup_active) << cloud_dist << sensing->clearance_now();
       ts.integer(ms.collided ? 1 : 0);
       ts.end();
     }
@@ -506,7 +510,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   }
   cpu_io += process_cpu_s() - io0;
 
-  MonitorStats ms = sensing->monitor();
+  GroundTruth ms = sensing->monitor();
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   Json s;
@@ -542,6 +546,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
     Json dj = diag ? Json::parse(diag, nullptr, false) : Json();
     if (!dj.is_discarded() && !dj.is_null()) s["planner"] = dj;
   }
+  s["start_position"] = {start_pos[0], start_pos[1], start_pos[2]};
+  s["start_yaw_deg"] = start_yaw;
   s["final_position"] = {x[0], x[1], x[2]};
   s["scans"] = sensing->scans();
   s["scans_saved"] = scans_saved;
