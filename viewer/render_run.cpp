@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <unordered_map>
 
 #include "core/errors.hpp"
 #include "viewer/assets.hpp"
@@ -64,6 +65,7 @@ struct Context {
   const RunData* run = nullptr;
   Renderer* r = nullptr;
   int mesh_id = -1;
+  int mesh_lod_id = -1;  // decimated for the top view and the poster
   bool cull = false;
   Bounds world;  // mesh bounds, or the flown path
   double max_speed = 1;
@@ -72,6 +74,50 @@ struct Context {
   std::string scan_path;
   std::vector<float> scan_pts;
 };
+
+// Vertex clustering on a grid of `cell` metres: each vertex moves to the mean of its cell and
+// triangles that collapse are dropped (winding of the survivors is kept). For the top view,
+// where a cell smaller than a pixel is invisible anyway.
+TriMesh decimate(const TriMesh& m, double cell) {
+  struct Acc {
+    double x = 0, y = 0, z = 0;
+    int n = 0;
+    uint32_t id = 0;
+  };
+  std::unordered_map<uint64_t, Acc> cells;
+  std::vector<uint32_t> remap(m.vertices.size() / 3);
+  auto key = [&](size_t v) {
+    const auto q = [&](int a) {
+      return uint64_t(int64_t(std::floor(m.vertices[3 * v + size_t(a)] / cell)) + (1 << 20)) &
+             0x1FFFFF;
+    };
+    return q(0) | (q(1) << 21) | (q(2) << 42);
+  };
+  TriMesh out;
+  for (size_t v = 0; v < remap.size(); ++v) {
+    auto [it, fresh] = cells.try_emplace(key(v));
+    Acc& a = it->second;
+    if (fresh) a.id = uint32_t(cells.size() - 1);
+    a.x += m.vertices[3 * v];
+    a.y += m.vertices[3 * v + 1];
+    a.z += m.vertices[3 * v + 2];
+    ++a.n;
+    remap[v] = a.id;
+  }
+  out.vertices.resize(3 * cells.size());
+  for (const auto& [k, a] : cells) {
+    out.vertices[3 * a.id] = float(a.x / a.n);
+    out.vertices[3 * a.id + 1] = float(a.y / a.n);
+    out.vertices[3 * a.id + 2] = float(a.z / a.n);
+  }
+  for (size_t i = 0; i + 2 < m.indices.size(); i += 3) {
+    const uint32_t a = remap[m.indices[i]], b = remap[m.indices[i + 1]],
+                   c = remap[m.indices[i + 2]];
+    if (a == b || b == c || a == c) continue;
+    out.indices.insert(out.indices.end(), {a, b, c});
+  }
+  return out;
+}
 
 const std::vector<float>& scan_points(Context& c, const ScanFile& s) {
   if (c.scan_path != s.path) {
@@ -226,11 +272,11 @@ std::vector<MeshDraw> mesh_draws(const Context& c, bool top, unsigned ovl, const
   std::vector<MeshDraw> d;
   if (c.mesh_id < 0 || !(ovl & kMesh)) return d;
   MeshDraw m;
-  m.id = c.mesh_id;
+  m.id = top && c.mesh_lod_id >= 0 ? c.mesh_lod_id : c.mesh_id;
   m.cull_back = c.cull;
   if (top) {
-    m.colour = {200, 70, 60, 255};  // the paper's Fig. 6: the cave in red
-    m.height_tint = 0.5;
+    m.colour = {225, 80, 65, 255};  // the paper's Fig. 6: the cave in red
+    m.height_tint = 0.35;
     m.tint_z0 = c.world.lo.z();
     m.tint_z1 = c.world.hi.z();
   } else {
@@ -292,7 +338,8 @@ void frame(Context& c, const std::string& view, double t, unsigned ovl, const Re
     light.fog_start_m = 0.4 * o.draw_distance_m;
     light.fog_end_m = o.draw_distance_m;
   } else {
-    light.headlight = 0.3;
+    light.headlight = 0.5;
+    light.ambient = 0.45;
   }
   const auto t0 = Clock::now();
   c.r->render(cam, top ? Rgba{25, 25, 30, 255} : Rgba{18, 20, 26, 255}, mesh_draws(c, top, ovl, o),
@@ -369,7 +416,8 @@ void poster(Context& c, const RenderOptions& o, const std::string& path, unsigne
     add_ring(ov, v3(closest->pos) + V3(0, 0, 0.3), V3::UnitZ(), 7 * px, 11 * px,
              {255, 60, 255, 255});
   LightParams light;
-  light.headlight = 0.3;
+  light.headlight = 0.5;
+  light.ambient = 0.45;
   Image img;
   RenderStats st;
   c.r->render(cam, {25, 25, 30, 255}, mesh_draws(c, true, ovl, o), ov, light, img, &st);
@@ -533,7 +581,21 @@ RenderReport render_run(const std::string& run_dir, const RenderOptions& o) {
 
   Renderer r(o.width, o.height);
   c.r = &r;
-  if (!mesh.indices.empty()) c.mesh_id = r.add_mesh(mesh, 8.0);
+  if (!mesh.indices.empty()) {
+    c.mesh_id = r.add_mesh(mesh, 8.0);
+    // Top view: cells of ~1 pixel; only worth it for big meshes.
+    const bool want_top = std::any_of(o.views.begin(), o.views.end(),
+                                      [](const std::string& v) { return v != "chase"; });
+    if (want_top && mesh.triangles() > 20000) {
+      const Camera tc = top_camera(c, double(o.width) / double(o.height));
+      const double px = top_scale(tc) / o.height;
+      TriMesh lod = decimate(mesh, px);
+      if (!o.quiet)
+        std::printf("render: top-view mesh %zu -> %zu triangles (%.2f m cells)\n", mesh.triangles(),
+                    lod.triangles(), px);
+      c.mesh_lod_id = r.add_mesh(lod, 32.0);
+    }
+  }
   mesh = TriMesh();
 
   const fs::path out_dir =

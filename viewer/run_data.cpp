@@ -420,8 +420,8 @@ std::string find_cached_cave(const std::string& preset, long seed) {
       hits.push_back(e.path());
     }
     if (!hits.empty()) {
-      std::sort(hits.begin(), hits.end());
-      return hits.front().string();
+      std::sort(hits.begin(), hits.end());  // "<preset>-<seed>-vN": the newest version last
+      return hits.back().string();
     }
   }
   return "";
