@@ -34,6 +34,11 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
                 between(0, 30)),
         number("sound_tolerance_m", &P::sound_tolerance_m, "m",
                "sound: accepted trajectories have h_T >= this", non_negative()),
+        integer("interval_substeps", &P::interval_substeps, "",
+                "robust: enclosure steps per integration step", between(1, 64)),
+        string("robust_backup_set", &P::robust_backup_set,
+               "robust: check h_b on the nominal end state or (box) over the final box",
+               {"nominal", "box"}),
     };
     return tt;
   }();
@@ -79,6 +84,7 @@ void BackupFilter::init() {
   icfg_.halfwidth.assign(n, 0.0);
   icfg_.max_force_n = unc_.max_force_n;
   icfg_.faces = pred_.self_dependent(p_.horizon_s + control_dt_);
+  icfg_.substeps = p_.interval_substeps;
 }
 
 BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const double* v_hold,
@@ -154,7 +160,9 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
         ev.h_min = box_barrier(obs, &w.ivl.point_box[0], &w.ivl.point_box[3], inflate);
         w.h[0] = ev.h_min;
       }
-      ev.h_b = w.ivl.h_b_provided ? w.ivl.h_b_lower : pred_.backup_set(w.nom.final_state());
+      ev.h_b = (p_.robust_backup_set == "box" && w.ivl.h_b_provided)
+                   ? w.ivl.h_b_lower
+                   : pred_.backup_set(w.nom.final_state());
     }
   }
   if (ev.ok) {

@@ -25,12 +25,18 @@
 // velocity_mps on x[3..5], attitude_rad and rate_radps on the components that the vehicle's
 // kinematics() maps to rpy and omega (found by probing), and other_state_rel_bound * |x_i|
 // on every other component (rotor speeds of quadrotor16: the host declares no bound for
-// them; 1% of the speed by default, i.e. ~5 rad/s at hover, a conservative ESC-telemetry
-// figure). Disturbance: the box [-max_force_n, max_force_n]^3 N on the centre of mass.
+// them and the engine's estimate copies them exactly, as ESC telemetry would, so the default
+// is 0; a 1% bound, ~5 rad/s at hover, already makes the open-loop attitude box grow by
+// ~0.3 rad over 1.5 s). Disturbance: the box [-max_force_n, max_force_n]^3 N on the centre of mass.
 // h over a segment = box_distance(position box of the segment) - (r + hard_margin_m), i.e.
 // the distance from the box grown by the collision sphere (Minkowski sum) to the cloud;
-// segments cover continuous time. H_b uses the backup plugin's interval lower bound of h_b
-// over the final box (the nominal end state's h_b if the backup has none). To save
+// segments cover continuous time. H_b: with robust_backup_set = "nominal" (default) the
+// nominal end state's h_b; with "box" the backup plugin's interval lower bound of h_b over
+// the final box (nominal if the plugin has none). Why "nominal" by default: the enclosure is
+// open loop (controller fed the nominal trajectory, disturbance not rejected), so under the
+// scenario's 1 N bound the final velocity box of quadrotor16 is ~+-1.25 m/s wide after 1.5 s
+// and can never fit stop_hover's 0.5 m/s S_b; "box" then makes h_T < 0 everywhere (the
+// filter always brakes). The collision part is checked on the boxes in both cases. To save
 // box queries, chunks of 8 segments are first checked as one hull box; a chunk whose hull
 // has h >= 3 delta_m (lambda >= 0.9999) contributes that lower bound without refinement
 // (conservative).
@@ -59,9 +65,11 @@
 //                                        prediction model ({} = the plant itself)
 //  traj_every             -     10       write the trajectory every N ticks (0 = never)
 //  backup_set_scale       m     1        scale of h_b when h_b(phi_T) < 0 (see 2.)
-//  other_state_rel_bound  -     0.01     robust: relative bound on non-kinematic states
+//  other_state_rel_bound  -     0        robust: relative bound on non-kinematic states
+//  interval_substeps      -     4        robust: enclosure steps per step_s (interval_flow.hpp)
 //  bisection_steps        -     6        sound: halvings of lambda
 //  sound_tolerance_m      m     0.01     sound: accepted trajectories have h_T >= this
+//  robust_backup_set      -     "nominal" robust: "nominal" | "box", how h_b(phi_T) is checked
 // Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
 // the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
 // position boxes (robust) or points.
@@ -86,9 +94,11 @@ struct BackupParams {
   Json model = Json::object();
   int traj_every = 10;
   double backup_set_scale = 1.0;
-  double other_state_rel_bound = 0.01;
+  double other_state_rel_bound = 0.0;
   int bisection_steps = 6;
   double sound_tolerance_m = 0.01;
+  std::string robust_backup_set = "nominal";
+  int interval_substeps = 4;
 };
 
 // Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).

@@ -61,8 +61,10 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
   Evaluator f{pred.vehicle(), n, {}, 0};
   const I dbox(-cfg.max_force_n, cfg.max_force_n);
   for (auto& di : f.d) di = to_abi(dbox);
-  const I h(nominal.h);
-  const I h01(0.0, nominal.h);
+  const int subs = std::max(1, cfg.substeps);
+  const double hr = nominal.h / subs;  // the enclosure's own step; u is held over all of them
+  const I h(hr);
+  const I h01(0.0, hr);
   const I half_h2 = h * h / 2.0;
   const I h2_01 = I(0.0, half_h2.upper());
 
@@ -83,75 +85,83 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
 
   for (size_t k = 0; k < steps; ++k) {
     const double* u = nominal.input(k);
-    if (!have_guess) {
-      if (!f(X, u, G)) {
+    double seg_hull[6] = {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY};
+    for (int sub = 0; sub < subs; ++sub) {
+      if (!have_guess) {
+        if (!f(X, u, G)) {
+          out.dynamics_evals = f.evals;
+          return;
+        }
+        have_guess = true;
+      }
+      // 1. A priori enclosure.
+      for (size_t i = 0; i < n; ++i) {
+        const I inc = h01 * G[i];
+        const double w = inc.upper() - inc.lower();
+        const double pad =
+            0.1 * w + 1e-12 * (1.0 + std::fabs(X[i].lower()) + std::fabs(X[i].upper()));
+        B[i] = I(X[i].lower() + inc.lower() - pad, X[i].upper() + inc.upper() + pad);
+      }
+      bool verified = false;
+      for (int it = 0; it < cfg.max_apriori_iters && !verified; ++it) {
+        if (!f(B, u, F)) break;
+        verified = true;
+        for (size_t i = 0; i < n; ++i) {
+          E[i] = X[i] + h01 * F[i];
+          if (!(E[i].lower() > B[i].lower() && E[i].upper() < B[i].upper())) verified = false;
+        }
+        if (!verified) {
+          for (size_t i = 0; i < n; ++i) {
+            // Picard-style iteration B <- X + [0,h] f(B), inflated (a contraction when
+            // h Lip(f) < 1; inflating the hull instead can chase itself forever).
+            const double lo = E[i].lower(), hi = E[i].upper();
+            const double pad = 0.1 * (hi - lo) + 1e-12 * (1.0 + std::fabs(lo) + std::fabs(hi));
+            B[i] = I(lo - pad, hi + pad);
+          }
+        }
+      }
+      if (!verified || !f(E, u, F)) {
         out.dynamics_evals = f.evals;
         return;
       }
-      have_guess = true;
-    }
-    // 1. A priori enclosure.
-    for (size_t i = 0; i < n; ++i) {
-      const I inc = h01 * G[i];
-      const double w = inc.upper() - inc.lower();
-      const double pad =
-          0.1 * w + 1e-12 * (1.0 + std::fabs(X[i].lower()) + std::fabs(X[i].upper()));
-      B[i] = I(X[i].lower() + inc.lower() - pad, X[i].upper() + inc.upper() + pad);
-    }
-    bool verified = false;
-    for (int it = 0; it < cfg.max_apriori_iters && !verified; ++it) {
-      if (!f(B, u, F)) break;
-      verified = true;
-      for (size_t i = 0; i < n; ++i) {
-        E[i] = X[i] + h01 * F[i];
-        if (!(E[i].lower() > B[i].lower() && E[i].upper() < B[i].upper())) verified = false;
-      }
-      if (!verified) {
-        for (size_t i = 0; i < n; ++i) {
-          const double lo = std::min(B[i].lower(), E[i].lower());
-          const double hi = std::max(B[i].upper(), E[i].upper());
-          const double pad = 0.25 * (hi - lo) + 1e-12 * (1.0 + std::fabs(lo) + std::fabs(hi));
-          B[i] = I(lo - pad, hi + pad);
-        }
-      }
-    }
-    if (!verified || !f(E, u, F)) {
-      out.dynamics_evals = f.evals;
-      return;
-    }
-    // E is an enclosure of the step; tighten with F = f(E).
-    for (size_t i = 0; i < n; ++i) E[i] = meet(E[i], X[i] + h01 * F[i]);
+      // E is an enclosure of the step; tighten with F = f(E).
+      for (size_t i = 0; i < n; ++i) E[i] = meet(E[i], X[i] + h01 * F[i]);
 
-    // 2. Generic components.
-    for (size_t i = 0; i < n; ++i) Xn[i] = meet(X[i] + h * F[i], E[i]);
-    // 3. Position, second order; segment box.
-    double seg[6];
-    for (int a = 0; a < 3; ++a) {
-      I seg_a = E[a];
-      if (second) {
-        Xn[a] = meet(Xn[a], X[a] + h * X[a + 3] + half_h2 * F[a + 3]);
-        seg_a = meet(seg_a, X[a] + h01 * X[a + 3] + h2_01 * F[a + 3]);
+      // 2. Generic components.
+      for (size_t i = 0; i < n; ++i) Xn[i] = meet(X[i] + h * F[i], E[i]);
+      // 3. Position, second order; segment box.
+      double seg[6];
+      for (int a = 0; a < 3; ++a) {
+        I seg_a = E[a];
+        if (second) {
+          Xn[a] = meet(Xn[a], X[a] + h * X[a + 3] + half_h2 * F[a + 3]);
+          seg_a = meet(seg_a, X[a] + h01 * X[a + 3] + h2_01 * F[a + 3]);
+        }
+        seg[a] = seg_a.lower();
+        seg[3 + a] = seg_a.upper();
       }
-      seg[a] = seg_a.lower();
-      seg[3 + a] = seg_a.upper();
-    }
-    // 4. Face bounds for self-dependent components.
-    for (size_t i = 0; i < n; ++i) {
-      if (!faces[i]) continue;
-      for (size_t j = 0; j < n; ++j) S[j] = E[j];
-      S[i] = meet(I(X[i].lower()) + h01 * F[i], E[i]);
-      if (!f(S, u, FS)) continue;
-      const double lo = (I(X[i].lower()) + h * FS[i]).lower();
-      S[i] = meet(I(X[i].upper()) + h01 * F[i], E[i]);
-      if (!f(S, u, FS)) continue;
-      const double hi = (I(X[i].upper()) + h * FS[i]).upper();
-      if (lo <= hi) Xn[i] = meet(Xn[i], I(lo, hi));
-    }
-    for (size_t i = 0; i < n; ++i) {
-      X[i] = Xn[i];
-      G[i] = F[i];
-    }
-    for (int a = 0; a < 6; ++a) out.seg_box[k * 6 + a] = seg[a];
+      // 4. Face bounds for self-dependent components.
+      for (size_t i = 0; i < n; ++i) {
+        if (!faces[i]) continue;
+        for (size_t j = 0; j < n; ++j) S[j] = E[j];
+        S[i] = meet(I(X[i].lower()) + h01 * F[i], E[i]);
+        if (!f(S, u, FS)) continue;
+        const double lo = (I(X[i].lower()) + h * FS[i]).lower();
+        S[i] = meet(I(X[i].upper()) + h01 * F[i], E[i]);
+        if (!f(S, u, FS)) continue;
+        const double hi = (I(X[i].upper()) + h * FS[i]).upper();
+        if (lo <= hi) Xn[i] = meet(Xn[i], I(lo, hi));
+      }
+      for (size_t i = 0; i < n; ++i) {
+        X[i] = Xn[i];
+        G[i] = F[i];
+      }
+      for (int a = 0; a < 3; ++a) {
+        seg_hull[a] = std::min(seg_hull[a], seg[a]);
+        seg_hull[3 + a] = std::max(seg_hull[3 + a], seg[3 + a]);
+      }
+    }  // substeps
+    for (int a = 0; a < 6; ++a) out.seg_box[k * 6 + a] = seg_hull[a];
     store_point(k + 1);
     out.steps = k + 1;
   }

@@ -11,7 +11,8 @@
 // position box Pk that contains the position over the whole segment [t_k, t_k+1] (so the
 // barrier check covers continuous time, not only the sample times).
 //
-// One step [t_k, t_k + h] (no truncation error is ever neglected):
+// One step [t_k, t_k + h] (no truncation error is ever neglected; with substeps > 1 each
+// nominal step is covered by that many enclosure steps of h / substeps, same input):
 //  1. A priori enclosure. Find a box B with X_k + [0,h] f(B, u_k, D) contained in the
 //     interior of B (guess from the previous step's derivative range, inflate, iterate up to
 //     max_apriori_iters times). Then every solution from X_k stays in
@@ -67,6 +68,10 @@ struct IntervalFlowConfig {
   std::vector<bool> faces;        // components that get face bounds (empty = none)
   bool second_order_position = true;
   int max_apriori_iters = 8;
+  // Enclosure steps per nominal step (same held u). The first-order a priori box costs
+  // about h^2 |f| |df/dx| per step on fast states (rotor speeds in a transient), so a finer
+  // enclosure step is much tighter; cost grows linearly.
+  int substeps = 1;
 };
 
 struct IntervalFlow {

@@ -1,0 +1,120 @@
+// The blend of Eq. 22-23 inside the backup filter.
+#include <gtest/gtest.h>
+
+#include "filter_test_util.hpp"
+#include "filters/backup/backup_filter.hpp"
+
+namespace cavern::test {
+namespace {
+
+using filters::BackupFilter;
+using filters::blend_lambda;
+
+TEST(Blend, LambdaLaw) {
+  EXPECT_EQ(blend_lambda(0.0, 0.3), 0.0);
+  EXPECT_EQ(blend_lambda(-1.0, 0.3), 0.0);
+  EXPECT_EQ(blend_lambda(NAN, 0.3), 0.0);
+  EXPECT_LT(blend_lambda(1e-6, 0.3), 1e-4);
+  EXPECT_GT(blend_lambda(5.0, 0.3), 0.999999);
+  double prev = 0;
+  for (double h = 0.001; h < 3; h *= 1.5) {
+    const double l = blend_lambda(h, 0.3);
+    EXPECT_GT(l, prev);
+    prev = l;
+  }
+  EXPECT_NEAR(blend_lambda(0.1, 0.3), 1 - std::exp(-1.0), 1e-15);
+}
+
+struct Fixture {
+  PointMassOwned pm;
+  StopHoverOwned bk;
+  cavern_uncertainty unc{0.05, 0.05, 0.0, 0.0, 1.0};
+  filters::Predictor pred() { return {VehicleRef(vehicle_ref(pm)), BackupRef(backup_ref(bk))}; }
+};
+
+// Hovering at the origin, 1 m/s command towards a wall at x = wall_x.
+cavern_filter_output run_once(BackupFilter& f, double wall_x, std::vector<double> x = {}) {
+  Cloud wall = Cloud::wall_x(wall_x, 0, 0, 2.0, 0.1);
+  if (x.empty()) x = {0, 0, 0, 0, 0, 0};
+  const double v_in[4] = {1, 0, 0, 0.1};
+  cavern_filter_input in{0.0, x.data(), static_cast<uint32_t>(x.size()), v_in, wall.abi()};
+  cavern_filter_output out = fresh_output();
+  f.filter(in, out);
+  return out;
+}
+
+TEST(Blend, FarFromObstaclesPassesTheCommand) {
+  Fixture fx;
+  for (bool robust : {false, true}) {
+    filters::BackupParams p;
+    p.robust = robust;
+    BackupFilter f(p, fx.pred(), fx.unc, 0.01);
+    const auto out = run_once(f, 100.0);
+    EXPECT_GT(out.lambda, 0.999999);
+    EXPECT_NEAR(out.v_safe[0], 1.0, 1e-5);
+    EXPECT_NEAR(out.v_safe[3], 0.1, 1e-6);
+    EXPECT_EQ(out.backup_active, 0);
+  }
+}
+
+TEST(Blend, LambdaGoesToZeroAsTheBarrierGoesToZero) {
+  Fixture fx;
+  for (bool robust : {false, true}) {
+    filters::BackupParams p;
+    p.robust = robust;
+    BackupFilter f(p, fx.pred(), fx.unc, 0.01);
+    // A vehicle at rest: the backup trajectory stays put, h_T = wall distance - 0.45
+    // (nominal) or less (robust boxes). Move the wall in and watch lambda fall to 0.
+    double prev_lambda = 1.0, prev_h = INFINITY;
+    bool crossed = false;
+    for (double wx = 3.0; wx > 0.2; wx -= 0.01) {
+      const auto out = run_once(f, wx);
+      EXPECT_LE(out.h_T, prev_h + 1e-12);
+      EXPECT_LE(out.lambda, prev_lambda + 1e-12);
+      EXPECT_NEAR(out.lambda, blend_lambda(out.h_T, p.delta_m), 1e-12);
+      if (out.h_T > 0 && out.h_T < 1e-2) {
+        EXPECT_LT(out.lambda, 0.1);
+      }
+      if (out.h_T <= 0) {
+        crossed = true;
+        // v_safe = v_b = 0 exactly.
+        for (int i = 0; i < 4; ++i) EXPECT_EQ(out.v_safe[i], 0.0);
+        EXPECT_EQ(out.lambda, 0.0);
+        EXPECT_EQ(out.backup_active, 1);
+      } else {
+        EXPECT_NEAR(out.v_safe[0], out.lambda * 1.0, 1e-12);
+      }
+      prev_lambda = out.lambda;
+      prev_h = out.h_T;
+    }
+    EXPECT_TRUE(crossed);
+    if (!robust) {
+      const auto out = run_once(f, 1.0);
+      EXPECT_NEAR(out.h_T, 1.0 - 0.45, 1e-9);
+    }
+  }
+}
+
+TEST(Blend, EndStateOutsideTheBackupSetGivesNegativeBarrier) {
+  Fixture fx;
+  filters::BackupParams p;
+  p.horizon_s = 0.2;  // too short to stop from 8 m/s (tau = 0.3 s): |v(T)| > 0.5 m/s
+  BackupFilter f(p, fx.pred(), fx.unc, 0.01);
+  const auto out = run_once(f, 100.0, {0, 0, 0, 0, 8, 0});
+  EXPECT_LT(out.h_T, 0.0);
+  EXPECT_EQ(out.lambda, 0.0);
+}
+
+TEST(Blend, ParamsAreValidated) {
+  const auto& t = BackupFilter::param_table();
+  EXPECT_THROW(t.parse_text(R"({"mode":"fast"})"), ParamError);
+  EXPECT_THROW(t.parse_text(R"({"horizon_s":-1})"), ParamError);
+  EXPECT_THROW(t.parse_text(R"({"nope":1})"), ParamError);
+  EXPECT_THROW(t.parse_text(R"({"model":3})"), ParamError);
+  const auto p = t.parse_text(R"({"robust":true,"model":{"mass_kg":1.4}})");
+  EXPECT_TRUE(p.robust);
+  EXPECT_EQ(p.model["mass_kg"], 1.4);
+}
+
+}  // namespace
+}  // namespace cavern::test

@@ -1,0 +1,158 @@
+// Small closed loops: quadrotor16 commanded at 5 m/s straight at a wall (the cloud is the
+// sampled plane x = 12 m). The backup filter stops it, passthrough does not; the sound mode
+// never ends a tick with h_T < 0. Truth = the plant state (no estimate noise here), the
+// prediction model = the plant.
+#include <gtest/gtest.h>
+
+#include "filter_test_util.hpp"
+#include "filters/backup/backup_filter.hpp"
+#include "filters/cbf_qp/cbf_qp.hpp"
+#include "filters/gatekeeper/gatekeeper.hpp"
+#include "filters/geofence/geofence.hpp"
+#include "filters/passthrough/passthrough.hpp"
+
+namespace cavern::test {
+namespace {
+
+constexpr double kWallX = 12.0;
+constexpr double kRadius = 0.25;
+
+struct RunStats {
+  double min_clearance = INFINITY;  // to the true plane, minus the radius
+  double min_h_T = INFINITY;
+  double max_speed = 0;
+  double final_x = 0;
+  double final_speed = 0;
+  bool collided = false;
+  int ticks_negative = 0;
+};
+
+template <class Filter>
+RunStats fly(Filter& filter, QuadOwned& q, double seconds, double force_x = 0.0) {
+  Cloud wall = Cloud::wall_x(kWallX, 0, 1.5, 3.0, 0.15);
+  Plant plant(vehicle_ref(q), 0.001, 0.01);
+  const double p0[3] = {0, 0, 1.5};
+  q.model().hover_state(p0, 0.0, plant.x().data());
+  const double v_in[4] = {5, 0, 0, 0};
+  RunStats st;
+  const int ticks = static_cast<int>(seconds / 0.01);
+  std::vector<cavern_traj_sample> traj(64);
+  for (int k = 0; k < ticks; ++k) {
+    auto& x = plant.x();
+    cavern_filter_input in{k * 0.01, x.data(), 16, v_in, wall.abi()};
+    cavern_filter_output out = fresh_output(&traj);
+    filter.filter(in, out);
+    if (std::isfinite(out.h_T)) {
+      st.min_h_T = std::min(st.min_h_T, out.h_T);
+      if (out.h_T < 0) ++st.ticks_negative;
+    }
+    const double d[3] = {force_x, 0, 0};
+    plant.step(out.v_safe, d);
+    const double c = kWallX - x[0] - kRadius;
+    st.min_clearance = std::min(st.min_clearance, c);
+    if (c < 0) st.collided = true;
+    const double sp = std::hypot(x[3], x[4], x[5]);
+    st.max_speed = std::max(st.max_speed, sp);
+    st.final_speed = sp;
+    st.final_x = x[0];
+  }
+  return st;
+}
+
+filters::Predictor quad_predictor(QuadOwned& q, StopHoverOwned& bk) {
+  return {VehicleRef(vehicle_ref(q)), BackupRef(backup_ref(bk))};
+}
+const cavern_uncertainty kUnc{0.05, 0.05, 0.5 * M_PI / 180, 1.0 * M_PI / 180, 1.0};
+
+TEST(ClosedLoop, PassthroughHitsTheWall) {
+  QuadOwned q;
+  plugins::Passthrough f({}, nullptr);
+  const auto st = fly(f, q, 6.0);
+  EXPECT_TRUE(st.collided);
+  EXPECT_GT(st.max_speed, 4.5);
+}
+
+TEST(ClosedLoop, BackupNominalStopsAtTheWall) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupFilter f(filters::BackupParams{}, quad_predictor(q, bk), kUnc, 0.01);
+  const auto st = fly(f, q, 8.0);
+  std::printf(
+      "backup paper nominal: min clearance %.3f m, max speed %.2f, final x %.2f, "
+      "min h_T %.4f, ticks with h_T<0: %d\n",
+      st.min_clearance, st.max_speed, st.final_x, st.min_h_T, st.ticks_negative);
+  EXPECT_FALSE(st.collided);
+  EXPECT_GT(st.min_clearance, 0.1);
+  EXPECT_LT(st.final_speed, 0.3);
+  EXPECT_GT(st.max_speed, 2.0);
+}
+
+TEST(ClosedLoop, BackupRobustStopsAtTheWallUnderDisturbance) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupParams p;
+  p.robust = true;
+  filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+  const auto st = fly(f, q, 8.0, 1.0);  // 1 N pushing towards the wall throughout
+  std::printf(
+      "backup paper robust (1 N towards the wall): min clearance %.3f m, max speed "
+      "%.2f, final x %.2f, min h_T %.4f\n",
+      st.min_clearance, st.max_speed, st.final_x, st.min_h_T);
+  EXPECT_FALSE(st.collided);
+  EXPECT_GT(st.min_clearance, 0.2);
+}
+
+TEST(ClosedLoop, SoundModeNeverEndsATickWithNegativeBarrier) {
+  for (bool robust : {false, true}) {
+    QuadOwned q;
+    StopHoverOwned bk;
+    filters::BackupParams p;
+    p.mode = "sound";
+    p.robust = robust;
+    filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+    const auto st = fly(f, q, 8.0);
+    std::printf("backup sound %s: min clearance %.3f m, max speed %.2f, min h_T %.4f\n",
+                robust ? "robust" : "nominal", st.min_clearance, st.max_speed, st.min_h_T);
+    EXPECT_EQ(st.ticks_negative, 0);
+    EXPECT_GE(st.min_h_T, 0.0);
+    EXPECT_FALSE(st.collided);
+  }
+}
+
+TEST(ClosedLoop, PaperModeBarrierAtTicks) {
+  // Not an assertion of failure: records how low the paper's law lets h_T go at a tick.
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupFilter f(filters::BackupParams{}, quad_predictor(q, bk), kUnc, 0.01);
+  const auto st = fly(f, q, 8.0);
+  std::printf("backup paper nominal: min h_T at a tick %.5f m (%d ticks < 0)\n", st.min_h_T,
+              st.ticks_negative);
+  EXPECT_FALSE(st.collided);
+}
+
+TEST(ClosedLoop, BaselinesAgainstTheWall) {
+  {
+    QuadOwned q;
+    filters::CbfQp f(filters::CbfQp::Params{}, kRadius);
+    const auto st = fly(f, q, 8.0);
+    std::printf("cbf_qp: min clearance %.3f m, max speed %.2f\n", st.min_clearance, st.max_speed);
+  }
+  {
+    QuadOwned q;
+    StopHoverOwned bk;
+    filters::Gatekeeper f(filters::Gatekeeper::Params{}, quad_predictor(q, bk), 0.01);
+    const auto st = fly(f, q, 8.0);
+    std::printf("gatekeeper: min clearance %.3f m, max speed %.2f, final speed %.2f\n",
+                st.min_clearance, st.max_speed, st.final_speed);
+    EXPECT_FALSE(st.collided);
+  }
+  {
+    QuadOwned q;
+    filters::Geofence f(filters::Geofence::Params{}, kRadius);
+    const auto st = fly(f, q, 8.0);
+    std::printf("geofence: min clearance %.3f m, max speed %.2f\n", st.min_clearance, st.max_speed);
+  }
+}
+
+}  // namespace
+}  // namespace cavern::test
