@@ -50,7 +50,7 @@ struct PoseSample {
 void write_scan_ply(const Scan& s, const std::string& path) {
   // Binary little-endian PLY: world x, y, z (double), time (double), range (float).
   std::string header = "ply\nformat binary_little_endian 1.0\ncomment cavern LIDAR scan " +
-                       std::to_string(s.index) + " t_start " + std::to_string(s.t_start) +
+                       std::to_string(s.index) + "\ncomment t " + format_double(s.t_start) +
                        "\nelement vertex " + std::to_string(s.count()) +
                        "\nproperty double x\nproperty double y\nproperty double z\n"
                        "property double t\nproperty float range\nend_header\n";
