@@ -75,6 +75,7 @@ class World {
   size_t triangle_count() const;
   size_t vertex_count() const;
   Eigen::AlignedBox3d bounds() const;
+  // Load statistics. Waits for the background FCL build (as does every FCL query below).
   const WorldStats& stats() const;
   size_t memory_bytes() const;  // mesh + Bullet + FCL estimate
 
