@@ -84,7 +84,7 @@ class KdCloud {
  private:
   std::vector<double> pts_;
   using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, KdCloud>,
-                                                   KdCloud, 3>;
+                                                   KdCloud, 3, size_t>;
   Tree tree_;
   cavern_obstacles abi_{};
 };
