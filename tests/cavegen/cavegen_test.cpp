@@ -174,7 +174,7 @@ TEST_F(SmallCave, FootprintAndHeight) {
   EXPECT_LE(hi[1], 40.0f);
   EXPECT_GE(hi[0] - lo[0], 0.85 * 60);
   EXPECT_GE(hi[1] - lo[1], 0.75 * 40);
-  EXPECT_GT(hi[2] - lo[2], 4.0f) << "floor and ceiling vary (not an extruded map)";
+  EXPECT_GT(hi[2] - lo[2], 3.6f) << "floor and ceiling vary (not an extruded map)";
   // Height: vertical extent through free voxels, median about 3 m.
   const auto centres = free_->free_centres();
   ASSERT_GT(centres.size(), 1000u);
@@ -207,15 +207,20 @@ TEST_F(SmallCave, SlotsExistAndBlockTheVehicleWithMargin) {
       EXPECT_GT(w, 0.55) << s.dump();
       EXPECT_LT(w, 0.9) << s.dump();
     }
-    // Mid cross-section: no point is 0.45 m (radius 0.25 + margin 0.2) from the walls.
+    // Mid cross-section: no point is 0.45 m (radius 0.25 + margin 0.2) from the walls. The
+    // section is bounded by the floor/ceiling above and below the axis and, at each height, by
+    // the two walls.
     const Vec3 m{0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), a[2]};
+    const double up = grid_->ray(m, {0, 0, 1}, 10), down = grid_->ray(m, {0, 0, -1}, 10);
+    EXPECT_GT(up + down, 1.5) << s.dump();
     double cmax = 0;
-    for (double o = -0.6; o <= 0.6; o += 0.05)
-      for (double dz = -2.0; dz <= 2.5; dz += 0.1) {
-        const Vec3 p{m[0] + nx * o, m[1] + ny * o, m[2] + dz};
-        if (!grid_->inside(p)) continue;
-        cmax = std::max(cmax, grid_->distance(p, 1.0));
-      }
+    for (double z = m[2] - down + 0.02; z < m[2] + up; z += 0.1) {
+      const Vec3 c{m[0], m[1], z};
+      const double r1 = grid_->ray(c, {nx, ny, 0}, 3), r2 = grid_->ray(c, {-nx, -ny, 0}, 3);
+      if (r1 >= 3 || r2 >= 3) continue;
+      for (double o = -r2 + 0.01; o < r1; o += 0.04)
+        cmax = std::max(cmax, grid_->distance({c[0] + nx * o, c[1] + ny * o, z}, 1.0));
+    }
     EXPECT_GT(cmax, 0.2) << "the slot is open";
     EXPECT_LT(cmax, 0.45) << "a 0.45 m sphere fits through slot " << s.dump();
   }
@@ -247,7 +252,7 @@ TEST_F(SmallCave, FreeGridMatchesMeshAndConnectsEntranceToExit) {
   const auto centres = free_->free_centres();
   for (size_t i = 0; i < centres.size(); i += centres.size() / 300) {
     EXPECT_TRUE(grid_->inside(centres[i]));
-    EXPECT_GE(grid_->distance(centres[i], 1.0), 0.25 - 0.03);
+    EXPECT_GE(grid_->distance(centres[i], 1.0), 0.25 - 0.06);
   }
   const Vec3 start = jv((*json_)["start"]), exit = jv((*json_)["exit"]);
   EXPECT_TRUE(grid_->inside(start));

@@ -61,6 +61,10 @@ TriGrid::TriGrid(const Mesh& m, double cell) : m_(m), cell_(cell) {
     x1 = std::max(x1, double(m.xyz[3 * i]));
     y1 = std::max(y1, double(m.xyz[3 * i + 1]));
   }
+  z1_ = -1e30;
+  for (size_t i = 0; i < m.vertex_count(); ++i) z1_ = std::max(z1_, double(m.xyz[3 * i + 2]));
+  x1_ = x1;
+  y1_ = y1;
   x0_ -= cell;
   y0_ -= cell;
   nx_ = int((x1 - x0_) / cell) + 2;
@@ -160,7 +164,11 @@ size_t TriGrid::crossings(const Vec3& o, const Vec3& dir, double tmax) const {
 bool TriGrid::inside(const Vec3& p) const {
   const Vec3 d{0.5773, 0.6123, 0.5402};
   const double l = std::sqrt(dot(d, d));
-  return crossings(p, {d[0] / l, d[1] / l, d[2] / l}, 1e4) % 2 == 1;
+  const Vec3 u{d[0] / l, d[1] / l, d[2] / l};
+  // The ray leaves the mesh's bounding box (all components of u are positive) after t_exit.
+  const double t_exit = std::max(
+      0.0, std::min({(x1_ - p[0]) / u[0], (y1_ - p[1]) / u[1], (z1_ - p[2]) / u[2]}) + 1.0);
+  return crossings(p, u, t_exit) % 2 == 1;
 }
 
 double TriGrid::tri_dist(uint32_t t, const Vec3& p) const {

@@ -39,7 +39,7 @@ class TriGrid {
 
  private:
   const Mesh& m_;
-  double cell_, x0_, y0_;
+  double cell_, x0_, y0_, x1_ = 0, y1_ = 0, z1_ = 0;
   int nx_, ny_;
   std::vector<std::vector<uint32_t>> cells_;
   bool tri_hit(uint32_t t, const Vec3& o, const Vec3& d, double& tt) const;

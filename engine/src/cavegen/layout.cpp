@@ -208,12 +208,13 @@ struct CaveParams {
   double chamber_r_lo, chamber_r_hi;
   double floor_amp;
   double voxel, adaptivity, free_voxel;
+  double rock_lo, rock_hi, rock_node_gap;  // rock spacing along tunnels, keep-out at junctions
 };
 
 CaveParams cave_params(const std::string& preset) {
   if (preset == "paper")
-    return {240, 460, 7, 13, 12.0, 16, 6, 18, 10, 4.4, 6.5, 1.5, 0.25, 0.3, 0.5};
-  return {60, 40, 5, 3, 5.0, 3, 1, 3, 1, 4.5, 4.8, 0.7, 0.25, 0.3, 0.25};
+    return {240, 460, 7, 13, 12.0, 16, 6, 18, 10, 4.4, 6.5, 1.5, 0.25, 0.3, 0.5, 5.0, 10.0, 5.0};
+  return {60, 40, 5, 3, 5.0, 3, 1, 3, 1, 4.5, 4.8, 0.7, 0.25, 0.3, 0.25, 2.5, 5.0, 3.0};
 }
 
 struct Node {
@@ -546,19 +547,19 @@ Layout make_cave(const std::string& preset, uint64_t seed) {
   for (size_t ti = 0; ti < tunnels.size(); ++ti) {
     const Tunnel& T = tunnels[ti];
     const bool entrance_or_exit = ti + 2 >= tunnels.size();
-    double next_rock = rng.uniform(3.0, 8.0);
+    double next_rock = rng.uniform(0.6 * P.rock_lo, 0.8 * P.rock_hi);
     for (size_t i = 1; i + 1 < T.samples.size(); ++i) {
       const Sample& s = T.samples[i];
       const Sample& q = T.samples[i + 1];
       const double tl = std::hypot(q.x - s.x, q.y - s.y);
       const double nx = -(q.y - s.y) / tl, ny = (q.x - s.x) / tl;
-      const bool blocked = near_node(T, s, 5.0) || in_throat_zone(T, s) ||
+      const bool blocked = near_node(T, s, P.rock_node_gap) || in_throat_zone(T, s) ||
                            near_chamber(s.x, s.y, 0.0) || (entrance_or_exit && s.s < 8.0);
       bool near_pocket = false;
       for (auto& m : pocket_mouths) near_pocket |= std::hypot(m[0] - s.x, m[1] - s.y) < 3.0;
       if (!blocked && (i % 4) == 0) L.probes.push_back({{s.x, s.y, s.f + 0.5 * s.h}, nx, ny});
       if (s.s < next_rock) continue;
-      next_rock = s.s + rng.uniform(5.0, 10.0);
+      next_rock = s.s + rng.uniform(P.rock_lo, P.rock_hi);
       if (blocked || near_pocket) continue;
       const double r = rng.uniform(0.5, 1.0);
       const double kind = rng.uniform();
