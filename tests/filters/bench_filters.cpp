@@ -1,7 +1,7 @@
-// CPU per filter call (median and p99, microseconds, and as fractions of a 100 Hz and a
-// 500 Hz control period) for the backup filter (nominal / robust, paper / sound law, at
-// T = 1, 1.5 and 2 s), cbf_qp, gatekeeper and geofence. `cavern bench filters` runs this
-// executable (build/bin/cavern_bench_filters); single thread.
+// CPU per filter call (thread CPU time; median and p99, microseconds, and as fractions of a 100 Hz
+// and a 500 Hz control period) for the backup filter (nominal / robust, paper / sound law, at T =
+// 1, 1.5 and 2 s), cbf_qp, gatekeeper and geofence. `cavern bench filters` runs this executable
+// (build/bin/cavern_bench_filters); single thread.
 //
 // Workload: quadrotor16 flying at up to 5 m/s at a wall, states recorded from a closed loop
 // with the nominal backup filter (so the calls include the braking phase next to the wall);
@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <nanoflann.hpp>
 
 #include "filter_test_util.hpp"
@@ -138,11 +139,14 @@ void measure(benchmark::State& state, F& filter) {
     const auto& x = w.states[i++ % w.states.size()];
     cavern_filter_input in{0.0, x.data(), 16, v_in, w.cloud.abi()};
     cavern_filter_output out = fresh_output();
-    const auto t0 = std::chrono::steady_clock::now();
+    // Thread CPU time: robust to other processes sharing the cores.
+    timespec t0{}, t1{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t0);
     filter.filter(in, out);
-    const auto t1 = std::chrono::steady_clock::now();
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t1);
     benchmark::DoNotOptimize(out.v_safe[0]);
-    us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    us.push_back(1e6 * static_cast<double>(t1.tv_sec - t0.tv_sec) +
+                 1e-3 * static_cast<double>(t1.tv_nsec - t0.tv_nsec));
   }
   std::sort(us.begin(), us.end());
   const double p50 = us[us.size() / 2];
