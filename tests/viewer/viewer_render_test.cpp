@@ -67,9 +67,11 @@ TEST(ViewerRender, BoxAtKnownPoseFromKnownCamera) {
   EXPECT_TRUE(near(img.at(0, 0), bg, 0)) << str(img.at(0, 0));
   EXPECT_TRUE(near(img.at(159, 119), bg, 0)) << str(img.at(159, 119));
   EXPECT_EQ(st.triangles_drawn, 12u);
-  // The box spans atan(0.5/4.5) of the 30 deg half field: ~ +-19 px of 60 vertically.
-  EXPECT_TRUE(near(img.at(80, 60 - 15), red, 3));
-  EXPECT_TRUE(near(img.at(80, 60 - 25), bg, 0));
+  // The front face (x = 4.5) spans tan(angle) = 0.5/4.5 of tan(30 deg): +-11.5 px of 60.
+  EXPECT_TRUE(near(img.at(80, 60 - 9), red, 3)) << str(img.at(80, 60 - 9));
+  EXPECT_TRUE(near(img.at(80, 60 - 14), bg, 0)) << str(img.at(80, 60 - 14));
+  EXPECT_TRUE(near(img.at(80 + 9, 60), red, 3)) << str(img.at(80 + 9, 60));
+  EXPECT_TRUE(near(img.at(80 + 14, 60), bg, 0)) << str(img.at(80 + 14, 60));
 
   // Behind the camera: culled, nothing drawn.
   cam.target = V3(-5, 0, 1);
