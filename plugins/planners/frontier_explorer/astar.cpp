@@ -88,6 +88,21 @@ AStarResult AStar::plan(const Vec3& start, const Vec3& goal) {
   auto is_goal = [&](const GridKey& k) {
     return k == kg || dist(q_.center(k), goal) <= p_.goal_tolerance_m;
   };
+  // Cheap rejection: no traversable cell near the goal (frontiers against walls or floors)
+  // would otherwise cost a search of everything reachable.
+  {
+    const int n = static_cast<int>(std::ceil(p_.goal_tolerance_m / r));
+    bool any = false;
+    for (int x = -n; x <= n && !any; ++x)
+      for (int y = -n; y <= n && !any; ++y)
+        for (int z = -n; z <= n && !any; ++z) {
+          const GridKey k = kg + GridKey{x, y, z};
+          if ((k == kg || dist(q_.center(k), goal) <= p_.goal_tolerance_m) &&
+              (k == ks || traversable(k, start, goal)))
+            any = true;
+        }
+    if (!any) return res;
+  }
   rec[pack(ks)] = {0.f, pack(ks), false};
   open.push({h(ks), pack(ks)});
   const auto& nb = all_neighbours();

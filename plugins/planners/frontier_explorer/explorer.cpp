@@ -154,7 +154,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     if (scans_ > 0 && t - last_attempt_t_ >= p_.retry_s)
       why = replans_ == 0 ? ReplanReason::Initial : ReplanReason::Retry;
   } else {
-    if (!tracker_.empty()) tracker_.update(pos, p_.carrot_distance_m);
+    if (!tracker_.empty()) tracker_.update(pos, p_.carrot_distance_m, 6.0, p_.carrot_max_chord_m);
     why = replan_reason(true, t, path_t0_, tracker_.remaining_m(), blocked_, p_);
   }
   if (why != ReplanReason::None) {
@@ -169,7 +169,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     return cmd;
   }
   if (!has_path_ || tracker_.empty()) return cmd;  // hover while waiting for a path
-  const Vec3 carrot = tracker_.update(pos, p_.carrot_distance_m);
+  const Vec3 carrot = tracker_.update(pos, p_.carrot_distance_m, 6.0, p_.carrot_max_chord_m);
   const Vec3 d = carrot - pos;
   const double dn = norm(d);
   if (dn > 1e-3) {

@@ -35,6 +35,7 @@ struct ExplorerParams {
   double collision_radius_m = 0.25;
   double clearance_margin_m = 0.2;
   double carrot_distance_m = 2.0;
+  double carrot_max_chord_m = 0.15;  // carrot pulled back so the line to it hugs the spline
   double max_speed_mps = 5.0;
   double approach_gain = 1.5;  // 1/s: speed <= gain * distance left to the spline's end
   double min_speed_mps = 0.5;

@@ -24,6 +24,9 @@
 //   prob_hit, prob_miss          OctoMap sensor model, default 0.7 / 0.4
 //   clearance_margin_m    [m]    >= 0, default 0.2: path clearance beyond the collision radius
 //   carrot_distance_m     [m]    > 0, default 2
+//   carrot_max_chord_m    [m]    >= 0, default 0.15: the carrot is pulled back along the spline
+//                                until the straight line to it stays this close to the spline
+//                                (no corner cutting; 0 = plain 2 m carrot as in the paper)
 //   max_speed_mps         [m/s]  > 0, default 5
 //   approach_gain         [1/s]  > 0, default 1.5: slow down near the end of the spline
 //   min_speed_mps         [m/s]  >= 0, default 0.5
@@ -77,6 +80,7 @@ class FrontierExplorer {
     double prob_miss = 0.4;
     double clearance_margin_m = 0.2;
     double carrot_distance_m = 2.0;
+    double carrot_max_chord_m = 0.15;
     double max_speed_mps = 5.0;
     double approach_gain = 1.5;
     double min_speed_mps = 0.5;

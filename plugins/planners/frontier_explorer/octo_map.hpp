@@ -14,10 +14,13 @@
 //            most one update per scan, as in insertPointCloud.
 //   "early"  as "dedup", but each ray's cells are walked from the endpoint back towards the
 //            sensor and the walk stops at the first cell already collected by another ray of
-//            the same scan (rays from nearly the same origin share their near part). Fewer
-//            hash operations; may miss a few free cells near the sensor that only one ray
-//            crossed after diverging (measured in tests/exploration: zero lost frontiers on
-//            the synthetic scans).
+//            the same scan. LOSSY, kept for the benchmark only: on a synthetic room scan it
+//            lost 25 % of dedup's known cells and many frontiers (rays that share a cell near
+//            their end still diverge before the sensor) for ~40 % less CPU.
+// Measured (tests/exploration, a 16 x 10 x 4 m room, two 28,800-ray scans): "dedup" traces
+// 4,237 rays instead of 28,800 and yields the same occupied cells as "full" and 98.9 % of its
+// known cells (+32 cells full does not have); every frontier cell of "full" has a "dedup"
+// frontier within 2 cells.
 // All policies use change detection: changed() lists the cells that became known or changed
 // between free and occupied since the last take_changed(), which the frontier tracker uses to
 // stay incremental.

@@ -23,6 +23,9 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
              "path clearance beyond the collision radius", non_negative()),
       number("carrot_distance_m", &P::carrot_distance_m, "m", "carrot ahead of the closest point",
              positive()),
+      number("carrot_max_chord_m", &P::carrot_max_chord_m, "m",
+             "pull the carrot back so the line to it stays this close to the spline (0 = off)",
+             non_negative()),
       number("max_speed_mps", &P::max_speed_mps, "m/s", "speed cap", Range{0, 50, true, false}),
       number("approach_gain", &P::approach_gain, "1/s", "speed <= gain * distance left",
              positive()),
@@ -71,6 +74,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.collision_radius_m = collision_radius_m;
   e.clearance_margin_m = p.clearance_margin_m;
   e.carrot_distance_m = p.carrot_distance_m;
+  e.carrot_max_chord_m = p.carrot_max_chord_m;
   e.max_speed_mps = p.max_speed_mps;
   e.approach_gain = p.approach_gain;
   e.min_speed_mps = p.min_speed_mps;

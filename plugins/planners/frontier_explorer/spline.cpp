@@ -70,7 +70,17 @@ void CarrotTracker::reset(std::vector<SplineSample> samples) {
   carrot_ = samples_.empty() ? Vec3{} : samples_.front().p;
 }
 
-Vec3 CarrotTracker::update(const Vec3& pos, double lookahead_m, double window_m) {
+namespace {
+double segment_distance(const Vec3& a, const Vec3& b, const Vec3& p) {
+  const Vec3 ab = b - a;
+  const double l2 = dot(ab, ab);
+  const double w = l2 > 0 ? std::clamp(dot(p - a, ab) / l2, 0.0, 1.0) : 0.0;
+  return dist(a + w * ab, p);
+}
+}  // namespace
+
+Vec3 CarrotTracker::update(const Vec3& pos, double lookahead_m, double window_m,
+                           double max_chord_m) {
   if (samples_.empty()) return pos;
   const double s_max = samples_[idx_].s + window_m;
   double best = std::numeric_limits<double>::infinity();
@@ -91,6 +101,19 @@ Vec3 CarrotTracker::update(const Vec3& pos, double lookahead_m, double window_m)
     carrot_ = (1 - w) * samples_[j].p + w * samples_[j + 1].p;
   } else {
     carrot_ = samples_[j].p;
+  }
+  if (max_chord_m > 0) {
+    // walk back from the carrot until the chord pos -> carrot hugs the skipped samples
+    for (size_t c = j;; --c) {
+      const Vec3 cand = c == j ? carrot_ : samples_[c].p;
+      bool ok = true;
+      for (size_t i = idx_; i <= c && ok; ++i)
+        ok = segment_distance(pos, cand, samples_[i].p) <= max_chord_m;
+      if (ok || c == idx_) {
+        carrot_ = cand;
+        break;
+      }
+    }
   }
   return carrot_;
 }

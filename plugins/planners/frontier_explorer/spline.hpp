@@ -30,7 +30,9 @@ class CarrotTracker {
   bool empty() const { return samples_.empty(); }
   // Advances the closest sample (searched from the current one to window_m ahead; never
   // backwards) and returns the carrot: the sample lookahead_m further along the spline.
-  Vec3 update(const Vec3& pos, double lookahead_m, double window_m = 6.0);
+  // If max_chord_m > 0 the carrot is pulled back so that the straight line from pos to it
+  // stays within max_chord_m of the spline samples it skips (no corner cutting).
+  Vec3 update(const Vec3& pos, double lookahead_m, double window_m = 6.0, double max_chord_m = 0);
   size_t closest_index() const { return idx_; }
   double closest_s() const { return samples_.empty() ? 0 : samples_[idx_].s; }
   double remaining_m() const { return samples_.empty() ? 0 : samples_.back().s - closest_s(); }

@@ -1,0 +1,96 @@
+// Closed-loop mini exploration: a kinematic point follows the explorer's v_des in synthetic
+// worlds scanned analytically; it must cover the free space and report done.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "exploration/synthetic_world.hpp"
+#include "planners/frontier_explorer/explorer.hpp"
+
+namespace cavern::explore {
+namespace {
+
+struct Outcome {
+  double coverage = 0, t_done = -1, min_clearance = 1e9, max_speed = 0;
+  size_t replans = 0;
+};
+
+// Distance to the nearest point outside the free space, by marching along 2,000 directions
+// (the box-wise clearance is too small near the shared faces of the L's boxes).
+double exact_clearance(const test::World& w, const Vec3& p) {
+  double best = 1e9;
+  for (int i = 0; i < 2000; ++i) {
+    const double z = 1 - 2 * (i + 0.5) / 2000, r = std::sqrt(1 - z * z), ph = i * 2.399963;
+    const Vec3 d{r * std::cos(ph), r * std::sin(ph), z};
+    for (double t = 0; t < best; t += 0.005)
+      if (!w.inside(p + t * d)) {
+        best = t;
+        break;
+      }
+  }
+  return best;
+}
+
+Outcome explore(const test::World& w, Vec3 pos, double t_max) {
+  ExplorerParams p;
+  Explorer ex(p);
+  const double dt = 0.02;
+  double yaw = 0;
+  Outcome o;
+  Vec3 last_scan_pos = pos;
+  for (int i = 0; i * dt < t_max; ++i) {
+    const double t = i * dt;
+    test::SyntheticScan scan;
+    const bool has_scan = i % 5 == 0;  // 10 Hz
+    cavern_scan sc{};
+    if (has_scan) {
+      scan = test::make_scan(w, last_scan_pos, pos, 450);
+      sc = scan.scan();
+      last_scan_pos = pos;
+    }
+    Command c = ex.step(t, pos, yaw, has_scan ? &sc : nullptr);
+    if (c.done) {
+      o.t_done = t;
+      break;
+    }
+    const double sp = std::sqrt(c.v[0] * c.v[0] + c.v[1] * c.v[1] + c.v[2] * c.v[2]);
+    o.max_speed = std::max(o.max_speed, sp);
+    for (int a = 0; a < 3; ++a) pos[a] += c.v[a] * dt;
+    yaw += c.v[3] * dt;
+    double clr = w.inside(pos) ? w.clearance(pos) : -1.0;
+    if (clr >= 0 && clr < 0.3) clr = exact_clearance(w, pos);
+    o.min_clearance = std::min(o.min_clearance, clr);
+  }
+  const auto grid = test::free_grid(w, 0.2, 0.25);
+  size_t known = 0;
+  for (const auto& g : grid) known += ex.map().known(g) ? 1 : 0;
+  o.coverage = static_cast<double>(known) / static_cast<double>(grid.size());
+  o.replans = ex.replans();
+  std::printf(
+      "coverage %.4f done at %.1f s, replans %zu (near_end %zu stale %zu blocked %zu), "
+      "min clearance %.2f m, mapping %.3f s cpu, planning %.3f s cpu\n",
+      o.coverage, o.t_done, o.replans, ex.replans_for(ReplanReason::NearEnd),
+      ex.replans_for(ReplanReason::Stale), ex.replans_for(ReplanReason::Blocked), o.min_clearance,
+      ex.mapping_cpu_s(), ex.planning_cpu_s());
+  std::printf("%s\n", ex.diagnostics_json().substr(0, 600).c_str());
+  return o;
+}
+
+TEST(ClosedLoop, BoxRoomIsFullyCoveredAndDone) {
+  const auto w = test::box_room({0, 0, 0}, {10, 7, 3});
+  const Outcome o = explore(w, {1.5, 1.5, 1.5}, 240);
+  EXPECT_GT(o.t_done, 0) << "never reported done";
+  EXPECT_GE(o.coverage, 0.97);
+  EXPECT_LE(o.max_speed, 5.0 + 1e-9);
+  EXPECT_GT(o.min_clearance, 0.25);
+}
+
+TEST(ClosedLoop, LCorridorIsCoveredAndDone) {
+  const Outcome o = explore(test::l_corridor(), {1.5, 1.5, 1.5}, 300);
+  EXPECT_GT(o.t_done, 0) << "never reported done";
+  EXPECT_GE(o.coverage, 0.95);
+  EXPECT_GT(o.min_clearance, 0.25);
+}
+
+}  // namespace
+}  // namespace cavern::explore

@@ -1,0 +1,328 @@
+// Unit tests of the frontier explorer's parts: frontiers on hand-built octrees, A* on mazes,
+// clearance, the spline and the carrot, replanning triggers.
+#include <gtest/gtest.h>
+
+#include <map>
+#include <queue>
+#include <random>
+#include <set>
+
+#include "planners/frontier_explorer/astar.hpp"
+#include "planners/frontier_explorer/explorer.hpp"
+#include "planners/frontier_explorer/frontiers.hpp"
+#include "planners/frontier_explorer/octo_map.hpp"
+#include "planners/frontier_explorer/spline.hpp"
+
+namespace cavern::explore {
+namespace {
+
+MapParams map_params(double res = 0.2) {
+  MapParams p;
+  p.resolution_m = res;
+  return p;
+}
+
+std::vector<GridKey> all_known(const OctoMapper& m) {
+  std::vector<GridKey> v;
+  for (const auto& [k, s] : m.known_cells()) v.push_back(k);
+  return v;
+}
+
+std::set<uint64_t> packed(const std::vector<GridKey>& v) {
+  std::set<uint64_t> s;
+  for (const auto& k : v) s.insert(pack(k));
+  return s;
+}
+
+TEST(Frontiers, FreeCubeOnAnOccupiedFloor) {
+  OctoMapper m(map_params());
+  // a 5x5x5 block of free cells at keys [0, 5)^3 with an occupied floor layer below it
+  for (int x = 0; x < 5; ++x)
+    for (int y = 0; y < 5; ++y) {
+      m.set_cell({x, y, -1}, CellState::Occupied);
+      for (int z = 0; z < 5; ++z) m.set_cell({x, y, z}, CellState::Free);
+    }
+  Frontiers f;
+  f.update(m, m.take_changed());
+  // frontier: free cells on the sides or the top (the floor side is known)
+  std::set<uint64_t> expect;
+  for (int x = 0; x < 5; ++x)
+    for (int y = 0; y < 5; ++y)
+      for (int z = 0; z < 5; ++z)
+        if (x == 0 || x == 4 || y == 0 || y == 4 || z == 4) expect.insert(pack({x, y, z}));
+  EXPECT_EQ(expect.size(), 125u - 36u);
+  EXPECT_EQ(packed(f.cells()), expect);
+  EXPECT_FALSE(f.contains({2, 2, 0}));  // above the floor, surrounded by known cells
+  EXPECT_TRUE(f.contains({2, 2, 4}));
+  EXPECT_FALSE(Frontiers::is_frontier(m, {2, 2, -1}));  // occupied is never a frontier
+
+  // Learn the layer above: the old top is no longer a frontier, the new layer is.
+  for (int x = 0; x < 5; ++x)
+    for (int y = 0; y < 5; ++y) m.set_cell({x, y, 5}, CellState::Occupied);
+  f.update(m, m.take_changed());
+  EXPECT_FALSE(f.contains({2, 2, 4}));
+  EXPECT_TRUE(f.contains({0, 2, 4}));  // still borders unknown on its side
+  // The incremental result equals a full recomputation.
+  std::set<uint64_t> full;
+  for (const auto& k : all_known(m))
+    if (Frontiers::is_frontier(m, k)) full.insert(pack(k));
+  EXPECT_EQ(packed(f.cells()), full);
+}
+
+TEST(Frontiers, ClustersSeparateRegions) {
+  OctoMapper m(map_params());
+  for (int x = 0; x < 3; ++x)
+    for (int y = 0; y < 3; ++y) {
+      m.set_cell({x, y, 0}, CellState::Free);
+      m.set_cell({x + 40, y, 0}, CellState::Free);
+    }
+  Frontiers f;
+  f.update(m, m.take_changed());
+  auto c = f.clusters(m, {1.5, 1});
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c[0].size, 9u);
+  EXPECT_EQ(c[1].size, 9u);
+  EXPECT_NEAR(c[0].centroid[0], 0.3, 1e-9);
+  EXPECT_NEAR(c[1].centroid[0], 8.3, 1e-9);
+  EXPECT_EQ(c[0].target, (GridKey{1, 1, 0}));
+  EXPECT_TRUE(f.clusters(m, {1.5, 10}).empty());  // min size drops both
+  // A long frontier row is cut into pieces of at most the cluster radius.
+  OctoMapper row(map_params());
+  for (int x = 0; x < 50; ++x) row.set_cell({x, 0, 0}, CellState::Free);
+  Frontiers fr;
+  fr.update(row, row.take_changed());
+  auto rc = fr.clusters(row, {1.0, 1});
+  EXPECT_EQ(rc.size(), 9u);  // 10 m of row in pieces of 6 cells (1 m radius from the seed)
+  size_t total = 0;
+  for (const auto& c2 : rc) total += c2.size;
+  EXPECT_EQ(total, 50u);
+}
+
+// A one-layer maze of free cells between occupied layers.
+struct Maze {
+  HashGrid g{0.2};
+  int nx, ny;
+  Maze(int x, int y, const std::vector<std::string>& rows) : nx(x), ny(y) {
+    for (int i = 0; i < nx; ++i)
+      for (int j = 0; j < ny; ++j) {
+        g.set({i, j, -1}, CellState::Occupied);
+        g.set({i, j, 1}, CellState::Occupied);
+        const char c = rows[static_cast<size_t>(ny - 1 - j)][static_cast<size_t>(i)];
+        g.set({i, j, 0}, c == '#' ? CellState::Occupied : CellState::Free);
+      }
+  }
+  // Dijkstra over free cells with 8-connected moves in the layer (= 26 in this layer).
+  double shortest(GridKey a, GridKey b) const {
+    std::map<uint64_t, double> d;
+    using E = std::pair<double, uint64_t>;
+    std::priority_queue<E, std::vector<E>, std::greater<E>> q;
+    d[pack(a)] = 0;
+    q.push({0, pack(a)});
+    while (!q.empty()) {
+      auto [dd, p] = q.top();
+      q.pop();
+      if (dd > d[p]) continue;
+      GridKey k = unpack(p);
+      if (k == b) return dd;
+      for (const auto& n : all_neighbours()) {
+        GridKey m = k + n;
+        if (g.state(m) != CellState::Free) continue;
+        double nd = dd + 0.2 * std::sqrt(double(n.x * n.x + n.y * n.y + n.z * n.z));
+        auto it = d.find(pack(m));
+        if (it == d.end() || nd < it->second) {
+          d[pack(m)] = nd;
+          q.push({nd, pack(m)});
+        }
+      }
+    }
+    return -1;
+  }
+};
+
+const std::vector<std::string> kMaze = {
+    "..........",  //
+    ".########.",  //
+    ".#......#.",  //
+    ".#.####.#.",  //
+    ".#.#..#.#.",  //
+    ".#.#.##.#.",  //
+    ".#.#....#.",  //
+    ".#.######.",  //
+    ".#........",  //
+    ".#########",
+};
+
+TEST(AStar, ShortestPathInAMaze) {
+  Maze mz(10, 10, kMaze);
+  AStarParams p;
+  p.clearance_m = 0.05;  // the cell itself only
+  p.start_clearance_m = 0.05;
+  p.start_relax_m = 0;
+  p.goal_relax_m = 0;
+  AStar a(mz.g, p);
+  const GridKey s{9, 1, 0}, goal{4, 5, 0};  // from outside to the centre pocket
+  const auto r = a.plan(mz.g.center(s), mz.g.center(goal));
+  ASSERT_TRUE(r.found);
+  const double ref = mz.shortest(s, goal);
+  ASSERT_GT(ref, 0);
+  EXPECT_NEAR(r.length_m, ref, 1e-4);
+  EXPECT_EQ(r.cells.front(), s);
+  EXPECT_EQ(r.cells.back(), goal);
+  for (size_t i = 1; i < r.cells.size(); ++i) {
+    EXPECT_EQ(mz.g.state(r.cells[i]), CellState::Free);
+    const GridKey d{r.cells[i].x - r.cells[i - 1].x, r.cells[i].y - r.cells[i - 1].y,
+                    r.cells[i].z - r.cells[i - 1].z};
+    EXPECT_LE(std::abs(d.x) + std::abs(d.y) + std::abs(d.z), 3);
+  }
+}
+
+TEST(AStar, NoPathWhenBlocked) {
+  auto rows = kMaze;
+  rows[2][7] = '#';  // close the inner ring's only opening towards the centre
+  rows[6][2] = '#';
+  Maze mz(10, 10, rows);
+  AStarParams p;
+  p.clearance_m = 0.05;
+  p.start_clearance_m = 0.05;
+  p.start_relax_m = 0;
+  p.goal_relax_m = 0;
+  AStar a(mz.g, p);
+  const auto r = a.plan(mz.g.center({9, 1, 0}), mz.g.center({4, 5, 0}));
+  EXPECT_FALSE(r.found);
+  EXPECT_LT(mz.shortest({9, 1, 0}, {4, 5, 0}), 0);
+  // Unknown cells are not traversable away from the start and the goal either.
+  HashGrid g(0.2);
+  for (int x = 0; x < 30; ++x)
+    if (x < 10 || x >= 15) g.set({x, 0, 0}, CellState::Free);
+  AStar b(g, p);
+  EXPECT_FALSE(b.plan(g.center({0, 0, 0}), g.center({29, 0, 0})).found);
+}
+
+TEST(AStar, PathKeepsClearance) {
+  // A known-free room 6 x 4 x 2 m (occupied walls) with a pillar in the middle.
+  HashGrid g(0.2);
+  for (int x = -1; x <= 30; ++x)
+    for (int y = -1; y <= 20; ++y)
+      for (int z = -1; z <= 10; ++z) {
+        const bool wall = x < 0 || x >= 30 || y < 0 || y >= 20 || z < 0 || z >= 10;
+        const bool pillar = x >= 13 && x < 17 && y >= 0 && y < 14;
+        g.set({x, y, z}, wall || pillar ? CellState::Occupied : CellState::Free);
+      }
+  AStarParams p;
+  p.clearance_m = 0.45;
+  p.start_relax_m = 0;
+  p.goal_relax_m = 0;
+  p.goal_tolerance_m = 0;
+  AStar a(g, p);
+  const Vec3 s = g.center({3, 3, 5}), goal = g.center({27, 3, 5});
+  const auto r = a.plan(s, goal);
+  ASSERT_TRUE(r.found);
+  std::vector<GridKey> occ;
+  for (int x = -1; x <= 30; ++x)
+    for (int y = -1; y <= 20; ++y)
+      for (int z = -1; z <= 10; ++z)
+        if (g.state({x, y, z}) == CellState::Occupied) occ.push_back({x, y, z});
+  double min_d = 1e9;
+  for (const auto& c : r.cells)
+    for (const auto& o : occ) min_d = std::min(min_d, cell_distance(g, g.center(c), o));
+  EXPECT_GE(min_d, 0.45);
+  // it has to go round the pillar: through y >= 14 + clearance
+  double max_y = 0;
+  for (const auto& c : r.path) max_y = std::max(max_y, c[1]);
+  EXPECT_GT(max_y, 14 * 0.2 + 0.45);
+  // a gap narrower than 2 * clearance is not passable
+  for (int z = 0; z < 10; ++z)
+    for (int y = 14; y < 20; ++y)
+      if (y < 18) g.set({15, y, z}, CellState::Occupied);  // leaves 0.4 m: too narrow
+  AStar a2(g, p);
+  EXPECT_FALSE(a2.plan(s, goal).found);
+}
+
+TEST(Spline, PassesThroughWaypointsAndIsContinuous) {
+  std::vector<Vec3> pts{{0, 0, 0}, {1, 0, 0}, {2, 1, 0}, {2, 2, 1}, {0, 3, 1}};
+  auto s = catmull_rom(pts, 0.05);
+  ASSERT_GT(s.size(), 20u);
+  for (const auto& p : pts) {
+    double best = 1e9;
+    for (const auto& q : s) best = std::min(best, dist(p, q.p));
+    EXPECT_LT(best, 1e-9);
+  }
+  for (size_t i = 1; i < s.size(); ++i) {
+    EXPECT_LT(dist(s[i].p, s[i - 1].p), 0.1);
+    EXPECT_GT(s[i].s, s[i - 1].s);
+  }
+  auto thin = thin_path({{0, 0, 0},
+                         {0.2, 0, 0},
+                         {0.4, 0, 0},
+                         {0.6, 0, 0},
+                         {0.8, 0, 0},
+                         {1.0, 0, 0},
+                         {1.2, 0, 0},
+                         {2.05, 0, 0}},
+                        0.5);
+  EXPECT_EQ(thin.front()[0], 0.0);
+  EXPECT_EQ(thin.back()[0], 2.05);
+  EXPECT_LE(thin.size(), 5u);
+}
+
+TEST(Carrot, NeverMovesBackwards) {
+  // A hairpin: out along y = 0, back along y = 0.6, so points of the return leg are close to
+  // the outbound leg in space but far along the spline.
+  std::vector<Vec3> pts;
+  for (int i = 0; i <= 10; ++i) pts.push_back({double(i), 0, 0});
+  pts.push_back({10.3, 0.3, 0});
+  for (int i = 10; i >= 0; --i) pts.push_back({double(i), 0.6, 0});
+  CarrotTracker c;
+  c.reset(catmull_rom(pts, 0.1));
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  size_t last = 0;
+  double last_carrot_s = 0;
+  const auto& sm = c.samples();
+  for (size_t k = 0; k < sm.size(); k += 3) {
+    Vec3 pos = sm[k].p + Vec3{u(rng), u(rng), u(rng)};
+    if (k % 30 == 0 && k > 30) pos = sm[k - 30].p;  // the vehicle is pushed back
+    const Vec3 carrot = c.update(pos, 2.0);
+    EXPECT_GE(c.closest_index(), last);
+    last = c.closest_index();
+    // the carrot lies on the spline, 2 m ahead of the closest point (or at the end)
+    double cs = -1;
+    for (const auto& q : sm)
+      if (dist(q.p, carrot) < 0.11) {
+        cs = q.s;
+        if (q.s >= c.closest_s()) break;
+      }
+    EXPECT_GE(cs, last_carrot_s - 0.11);
+    last_carrot_s = std::max(last_carrot_s, cs);
+    EXPECT_LE(dist(carrot, sm[c.closest_index()].p), 2.0 + 1e-9);
+  }
+  // On the outbound leg next to the return leg, the tracker stays on the outbound leg.
+  CarrotTracker c2;
+  c2.reset(catmull_rom(pts, 0.1));
+  c2.update({1, 0.35, 0}, 2.0);
+  EXPECT_LT(c2.closest_s(), 3.0);
+  EXPECT_GT(c2.remaining_m(), 15.0);
+}
+
+TEST(Replan, TriggersFireInTheThreeCases) {
+  ExplorerParams p;  // 10 s period, 1 m near end
+  EXPECT_EQ(replan_reason(false, 0, 0, 0, false, p), ReplanReason::Initial);
+  EXPECT_EQ(replan_reason(true, 5, 0, 8, false, p), ReplanReason::None);
+  EXPECT_EQ(replan_reason(true, 5, 0, 0.5, false, p), ReplanReason::NearEnd);
+  EXPECT_EQ(replan_reason(true, 10.5, 0, 8, false, p), ReplanReason::Stale);
+  EXPECT_EQ(replan_reason(true, 9.9, 0, 8, false, p), ReplanReason::None);
+  EXPECT_EQ(replan_reason(true, 5, 0, 8, true, p), ReplanReason::Blocked);
+
+  // Blocked: a new occupied cell near the remaining spline.
+  HashGrid g(0.2);
+  std::vector<SplineSample> s;
+  for (int i = 0; i <= 50; ++i) s.push_back({{0.1 * i, 0.1, 0.1}, 0.1 * i});
+  const double clr = 0.35;
+  EXPECT_TRUE(path_blocked(g, s, 0, {g.key({3.0, 0.35, 0.1})}, clr));
+  EXPECT_FALSE(path_blocked(g, s, 0, {g.key({3.0, 1.0, 0.1})}, clr));
+  EXPECT_FALSE(path_blocked(g, s, 40, {g.key({1.0, 0.35, 0.1})}, clr));  // already passed
+  EXPECT_FALSE(path_blocked(g, s, 0, {}, clr));
+}
+
+}  // namespace
+}  // namespace cavern::explore
