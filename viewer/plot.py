@@ -130,7 +130,7 @@ def plot_run(d, out, fmt, plt):
             series[label] = col(c)
     if len(series) > 1:
         fig, ax = plt.subplots(figsize=(8, 3.2))
-        styles = {"desired": dict(color="tab:blue", lw=1.4, ls="--"),
+        styles = {"desired": dict(color="tab:blue", lw=1.4, ls="--", zorder=3),
                   "filtered": dict(color="tab:red", lw=1.4),
                   "actual": dict(color="0.35", lw=0.9, alpha=0.8)}
         for k, v in series.items():
