@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
+#include <unordered_set>
 
 namespace cavern::explore {
 
@@ -38,6 +39,11 @@ struct OctoMapper::Impl {
   octomap::KeyRay ray;
   octomap::KeySet free_set, occ_set, end_set;
   std::vector<GridKey> changed, changed_occ;
+  // Cells known to be clamped free: a miss update on them is a no-op in OctoMap, so they are
+  // skipped without the octree search. A cache only (cleared when it grows past its cap);
+  // an occupied update removes its cell.
+  std::unordered_set<octomap::OcTreeKey, octomap::OcTreeKey::KeyHash> saturated;
+  size_t saturated_cap = 4000000;
 
   void collect_changes() {
     for (auto it = tree.changedKeysBegin(); it != tree.changedKeysEnd(); ++it) {
@@ -133,13 +139,18 @@ InsertStats OctoMapper::insert(const cavern_scan& scan) {
         trace(o, e);
       }
     }
+    auto& sat = impl_->saturated;
+    if (sat.size() > impl_->saturated_cap) sat.clear();
+    const float clamp_min = tree.getClampingThresMinLog();
     for (const auto& k : free_set) {
-      if (occ_set.count(k)) continue;
-      tree.updateNode(k, false, false);
+      if (occ_set.count(k) || sat.count(k)) continue;
+      const octomap::OcTreeNode* n = tree.updateNode(k, false, false);
       ++st.free_cells;
+      if (n && n->getLogOdds() <= clamp_min) sat.insert(k);
     }
     for (const auto& k : occ_set) {
       tree.updateNode(k, true, false);
+      sat.erase(k);
       ++st.occ_cells;
     }
   }
@@ -172,6 +183,7 @@ bool OctoMapper::known(const Vec3& p) const {
 void OctoMapper::set_cell(const GridKey& k, CellState s) {
   if (s == CellState::Unknown) throw std::invalid_argument("set_cell: cannot set unknown");
   auto& tree = impl_->tree;
+  impl_->saturated.erase(to_okey(k));
   tree.setNodeValue(to_okey(k), s == CellState::Occupied ? tree.getClampingThresMaxLog()
                                                          : tree.getClampingThresMinLog());
   impl_->collect_changes();

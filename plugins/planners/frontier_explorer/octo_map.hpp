@@ -11,7 +11,9 @@
 //            misses inserted as free rays of miss_range_m (one per distinct end voxel); the
 //            free and occupied cells of the whole scan are collected into key sets first
 //            (computeRayKeys) and each cell is updated once (occupied wins), so a cell gets at
-//            most one update per scan, as in insertPointCloud.
+//            most one update per scan, as in insertPointCloud. Cells already clamped free
+//            are remembered in a hash set and skipped (their miss update is a no-op in
+//            OctoMap): the map is the same, without one octree search per cell and scan.
 //   "early"  as "dedup", but each ray's cells are walked from the endpoint back towards the
 //            sensor and the walk stops at the first cell already collected by another ray of
 //            the same scan. LOSSY, kept for the benchmark only: on a synthetic room scan it
