@@ -101,7 +101,10 @@ AStarResult AStar::plan(const Vec3& start, const Vec3& goal) {
               (k == ks || traversable(k, start, goal)))
             any = true;
         }
-    if (!any) return res;
+    if (!any) {
+      res.goal_infeasible = true;
+      return res;
+    }
   }
   rec[pack(ks)] = {0.f, pack(ks), false};
   open.push({h(ks), pack(ks)});

@@ -32,6 +32,7 @@ struct AStarResult {
   std::vector<Vec3> path;      // cell centres (the first is the exact start position)
   double length_m = 0;
   size_t expansions = 0;
+  bool goal_infeasible = false;  // no traversable cell near the goal (rejected without search)
 };
 
 class AStar {

@@ -86,7 +86,7 @@ bool Explorer::replan(double t, const Vec3& pos) {
   ap.goal_relax_m = 0.8;
   ap.max_expansions = static_cast<size_t>(p_.max_expansions);
   AStar astar(*map_, ap);
-  bool ok = false;
+  bool ok = false, trapped = false;
   int tries = 0;
   for (const auto& [neg, i] : ranked) {
     if (tries++ >= p_.max_targets_per_replan) break;
@@ -95,6 +95,12 @@ bool Explorer::replan(double t, const Vec3& pos) {
     ++astar_calls_;
     astar_expansions_ += r.expansions;
     if (!r.found) {
+      // A search that died next to the start says nothing about the target: the vehicle is
+      // boxed in (e.g. pushed against a wall); keep the target and do not count towards done.
+      if (!r.goal_infeasible && r.expansions < 30) {
+        trapped = true;
+        break;
+      }
       blacklist_.push_back(goal);
       continue;
     }
@@ -116,7 +122,7 @@ bool Explorer::replan(double t, const Vec3& pos) {
   } else {
     path_.clear();
     tracker_.reset({});
-    if (scans_ >= static_cast<size_t>(p_.min_scans_before_done) &&
+    if (!trapped && scans_ >= static_cast<size_t>(p_.min_scans_before_done) &&
         ++failures_ >= p_.done_after_failures)
       done_ = true;
   }
