@@ -247,6 +247,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   set_bound(rate, sc.estimate.rate_dps * kDeg);
 
   double d[3] = {0, 0, 0};
+
   double v_des[4] = {0, 0, 0, 0}, v_cmd[4] = {0, 0, 0, 0};
   double h_T = kNaN, lambda = kNaN, cloud_dist = kNaN;
   int backup_active = -1;
@@ -269,9 +270,37 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   long n_log = 0, n_interv = 0;
   std::vector<double> filter_us;
   filter_us.reserve(static_cast<size_t>(total_steps / ratio + 1));
-  double cpu_physics = 0, cpu_filters = 0, cpu_planner = 0, cpu_io = 0;
+  double cpu_physics = 0, cpu_filters = 0, cpu_planner = 0, cpu_io = 0, cpu_mapping = 0;
   long scans_saved = 0;
 
+  // Coverage: share of ground-truth free voxels whose map cell is known. Known cells never
+  // become unknown again, so each evaluation only asks about the voxels not yet known.
+  const std::vector<double>& free_c = sensing->free_centres();
+  const bool has_coverage = pvt->known != nullptr && !free_c.empty();
+  std::vector<double> unknown_pts = has_coverage ? free_c : std::vector<double>();
+  std::vector<uint8_t> known_flags;
+  const size_t free_total = free_c.size() / 3;
+  double coverage = has_coverage ? 0.0 : kNaN, explored_t = kNaN;
+  const long coverage_every = std::max(1L, std::lround(1.0 / dt));  // once per simulated second
+  auto update_coverage = [&](double now) {
+    const size_t n_unknown = unknown_pts.size() / 3;
+    if (n_unknown == 0) return;
+    known_flags.assign(n_unknown, 0);
+    if (pvt->known(planner.self(), unknown_pts.data(), n_unknown, known_flags.data()) != 0) {
+      fault("planner " + sc.planner.plugin + ": known failed: " + planner.last_error());
+      return;
+    }
+    size_t w = 0;
+    for (size_t i = 0; i < n_unknown; ++i)
+      if (!known_flags[i]) {
+        for (int a = 0; a < 3; ++a) unknown_pts[3 * w + a] = unknown_pts[3 * i + a];
+        ++w;
+      }
+    unknown_pts.resize(3 * w);
+    coverage = 1.0 - static_cast<double>(w) / static_cast<double>(free_total);
+    if (std::isnan(explored_t) && sc.stop.on_explored >= 0 && coverage >= sc.stop.on_explored)
+      explored_t = now;
+  };
   Csv ts;
   {
     std::vector<std::string> cols = {"t", "x", "y", "z", "vx", "vy", "vz", "speed"};
@@ -451,6 +480,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
          << v_cmd[2] << v_cmd[3] << norm3(v_cmd) << d[0] << d[1] << d[2] << h_T << lambda;
       ts.integer(backup_active) << cloud_dist << sensing->clearance_now();
       ts.integer(ms.collided ? 1 : 0);
+      ts << coverage;
       ts.end();
     }
 
@@ -476,7 +506,12 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       ++step;
       break;
     }
-    if (planner_done) {
+    if (has_coverage && (step + 1) % coverage_every == 0) {
+      const double m0 = process_cpu_s();
+      update_coverage(t + dt);
+      cpu_mapping += process_cpu_s() - m0;
+    }
+    if (planner_done || !std::isnan(explored_t)) {
       ++step;
       break;
     }
@@ -494,6 +529,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   }
   if (tty) std::fprintf(stderr, "\r%*s\r", 70, "");
   const double sim_time = static_cast<double>(step) * dt;
+  if (has_coverage) update_coverage(sim_time);
 
   // ---------------- outputs
   const double io0 = process_cpu_s();
@@ -535,8 +571,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   if (s["intervention_mean"].is_number_float() &&
       !std::isfinite(s["intervention_mean"].get<double>()))
     s["intervention_mean"] = nullptr;
-  s["coverage"] = nullptr;
-  s["explored_time_s"] = nullptr;
+  s["coverage"] = num_or_null(coverage);
+  s["explored_time_s"] = num_or_null(explored_t);
   s["distance_flown_m"] = dist_flown;
   s["plugin_faults"] = faults;
   s["plugin_fault_messages"] = fault_msgs;
@@ -555,7 +591,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   s["world_triangles"] = sensing->triangles();
   const double cpu_total = process_cpu_s() - cpu_start;
   s["cpu_s"] = {{"physics", cpu_physics}, {"lidar", sensing->cpu_lidar_s()},
-                {"mapping", 0.0},         {"planner", cpu_planner},
+                {"mapping", cpu_mapping},  // coverage queries; the planner's own mapping is in
+                                           // planner         {"planner", cpu_planner},
                 {"filters", cpu_filters}, {"monitor", sensing->cpu_monitor_s()},
                 {"io", cpu_io},           {"total", cpu_total}};
   s["filter_call_us"] = {
