@@ -32,15 +32,7 @@ set(CAVERN_INSTALL_PLUGIN_DIR ${CMAKE_INSTALL_LIBDIR}/cavern/plugins)
 add_subdirectory(engine)
 
 # Every plugin folder plugins/<kind>/<name>/ with a CMakeLists.txt is one plugin.
-file(GLOB _plugin_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plugins/*/*/CMakeLists.txt)
-list(SORT _plugin_lists)
-foreach(_l IN LISTS _plugin_lists)
-  get_filename_component(_d ${_l} DIRECTORY)
-  get_filename_component(_n ${_d} NAME)
-  if(NOT _n IN_LIST CAVERN_SKIP)
-    add_subdirectory(${_d})
-  endif()
-endforeach()
+cavern_add_subdirs(${CMAKE_CURRENT_SOURCE_DIR}/plugins/*/*/CMakeLists.txt)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/CMakeLists.txt AND NOT viewer IN_LIST CAVERN_SKIP)
   add_subdirectory(viewer)

@@ -14,3 +14,17 @@ endif()
 function(cavern_interval_sources)
   set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "-frounding-math")
 endfunction()
+
+# Adds every folder that matches `pattern` (a glob of CMakeLists.txt files), in sorted order,
+# except those named in CAVERN_SKIP.
+function(cavern_add_subdirs pattern)
+  file(GLOB _lists CONFIGURE_DEPENDS ${pattern})
+  list(SORT _lists)
+  foreach(_l IN LISTS _lists)
+    get_filename_component(_d ${_l} DIRECTORY)
+    get_filename_component(_n ${_d} NAME)
+    if(NOT _n IN_LIST CAVERN_SKIP)
+      add_subdirectory(${_d})
+    endif()
+  endforeach()
+endfunction()

@@ -17,13 +17,5 @@ target_compile_definitions(cavern_engine PUBLIC
   CAVERN_VERSION="${PROJECT_VERSION}"
   CAVERN_BUILD_PLUGIN_DIR="${CAVERN_PLUGIN_DIR}"
   CAVERN_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/${CAVERN_INSTALL_PLUGIN_DIR}")
-file(GLOB _area_lists CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/CMakeLists.txt)
-list(SORT _area_lists)
-foreach(_l IN LISTS _area_lists)
-  get_filename_component(_d ${_l} DIRECTORY)
-  get_filename_component(_n ${_d} NAME)
-  if(NOT _n IN_LIST CAVERN_SKIP)
-    add_subdirectory(${_d})
-  endif()
-endforeach()
+cavern_add_subdirs(${CMAKE_CURRENT_SOURCE_DIR}/src/*/CMakeLists.txt)
 

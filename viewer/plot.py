@@ -186,7 +186,9 @@ def plot_run(d, out, fmt, plt):
 
     # 4. coverage
     cov_t, cov = None, None
-    if col("coverage") is not None:
+    # The engine always writes the column; it is all NaN when the run has no map to measure.
+    if col("coverage") is not None and any(
+            v is not None and math.isfinite(v) for v in col("coverage")):
         cov_t, cov = t, col("coverage")
     elif os.path.isfile(os.path.join(d, "coverage.csv")):
         c = read_csv(os.path.join(d, "coverage.csv"))

@@ -9,6 +9,7 @@
 #include "core/errors.hpp"
 #include "core/plugins.hpp"
 #include "core/scenario.hpp"
+#include "core/sensing.hpp"
 #include "core/sim.hpp"
 #include "world/bench_lidar.hpp"
 
@@ -92,6 +93,7 @@ class ValidateCommand : public Command {
     Scenario sc = args_.load();
     PluginRegistry reg(sc.plugin_path);
     auto ps = make_plugin_set(sc, reg);
+    check_sensing_config(sc);
     if (print_) std::cout << sc.resolved().dump(2) << "\n";
     std::printf("%s: ok\n", args_.file.c_str());
     return 0;

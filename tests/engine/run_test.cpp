@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "campaign/campaign.hpp"
 #include "core/random.hpp"
 #include "test_util.hpp"
 
@@ -224,6 +225,35 @@ TEST(Plugins, CommandListsTheShippedPluginsWithParams) {
                            "planner/constant_velocity", "planner/waypoints", "filter/passthrough"})
     EXPECT_TRUE(names.count(want)) << want;
   EXPECT_TRUE(j["rejected"].empty()) << j["rejected"];
+}
+
+}  // namespace
+}  // namespace cavern::test
+
+namespace cavern::test {
+namespace {
+
+// Every shipped scenario validates (plugins created, params checked) and every shipped
+// campaign loads (each variant patched onto each of its scenarios validates).
+TEST(Shipped, ScenariosValidate) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(source_path("scenarios"))) {
+    if (e.path().extension() != ".json") continue;
+    ++n;
+    CliResult r = run_cavern("validate '" + e.path().string() + "'");
+    EXPECT_EQ(r.code, 0) << e.path() << ": " << r.err;
+  }
+  EXPECT_GE(n, 10);
+}
+
+TEST(Shipped, CampaignsLoad) {
+  for (const auto& e : fs::directory_iterator(source_path("scenarios/campaigns"))) {
+    if (e.path().extension() != ".json") continue;
+    EXPECT_NO_THROW({
+      Campaign c = load_campaign(e.path().string());
+      EXPECT_FALSE(c.runs.empty());
+    }) << e.path();
+  }
 }
 
 }  // namespace

@@ -34,6 +34,13 @@ std::string with(const char* ptr, const Json& v) {
   return j.dump();
 }
 
+std::string lidar_case() {
+  Json j = base_scenario();
+  j["world"] = {{"mesh", source_path("assets/worlds/wall.ply")}};
+  j["sensors"] = {{"lidar", {{"channels", "x"}}}};
+  return j.dump();
+}
+
 std::vector<BadCase> cases() {
   std::string deep(100000, '[');
   return {
@@ -57,6 +64,9 @@ std::vector<BadCase> cases() {
        "/planner/params/velocity_mps/1: expected a number, got a string"},
       {"unknown_plugin", with("/vehicle/plugin", "nope"), "",
        "/vehicle/plugin: no vehicle plugin named 'nope'"},
+      {"lidar_param", lidar_case(), "", "/sensors/lidar/channels: expected a number, got a string"},
+      {"lidar_without_world", with("/sensors", Json{{"lidar", Json::object()}}), "",
+       "/sensors/lidar: a LIDAR needs a world"},
       {"set_override", base_scenario().dump(), "--set /duration_s=-5",
        "/duration_s: expected a positive number"},
       {"set_into_scalar", base_scenario().dump(), "--set /duration_s/x=1",

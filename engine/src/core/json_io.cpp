@@ -29,12 +29,13 @@ std::string line_col(const std::string& text, size_t offset) {
   return "line " + std::to_string(line) + ", column " + std::to_string(col);
 }
 
-// Finds the first place where nesting exceeds kMaxJsonDepth, ignoring brackets in strings.
-size_t too_deep_at(const std::string& text) {
-  int depth = 0;
+// Calls f(i) for each character of the text that is outside a JSON string (and for the
+// opening quote); f returns the index to continue after, or npos to stop and return i.
+template <class F>
+size_t scan_outside_strings(const std::string& text, F&& f) {
   bool in_string = false, escape = false;
   for (size_t i = 0; i < text.size(); ++i) {
-    char c = text[i];
+    const char c = text[i];
     if (in_string) {
       if (escape)
         escape = false;
@@ -46,40 +47,39 @@ size_t too_deep_at(const std::string& text) {
     }
     if (c == '"') {
       in_string = true;
-    } else if (c == '[' || c == '{') {
-      if (++depth > kMaxJsonDepth) return i;
-    } else if (c == ']' || c == '}') {
-      --depth;
+      continue;
     }
+    const size_t next = f(i);
+    if (next == std::string::npos) return i;
+    i = next;
   }
   return std::string::npos;
 }
 
-// The first number token (outside strings) that overflows a double, or npos.
+// Finds the first place where nesting exceeds kMaxJsonDepth.
+size_t too_deep_at(const std::string& text) {
+  int depth = 0;
+  return scan_outside_strings(text, [&](size_t i) -> size_t {
+    const char c = text[i];
+    if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth) return std::string::npos;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+    return i;
+  });
+}
+
+// The first number token that overflows a double, or npos.
 size_t overflow_at(const std::string& text) {
-  bool in_string = false, escape = false;
-  for (size_t i = 0; i < text.size(); ++i) {
-    char c = text[i];
-    if (in_string) {
-      if (escape)
-        escape = false;
-      else if (c == '\\')
-        escape = true;
-      else if (c == '"')
-        in_string = false;
-      continue;
-    }
-    if (c == '"') {
-      in_string = true;
-    } else if (c == '-' || (c >= '0' && c <= '9')) {
-      size_t j = i;
-      while (j < text.size() && std::strchr("+-0123456789.eE", text[j])) ++j;
-      double v = std::strtod(text.substr(i, j - i).c_str(), nullptr);
-      if (!std::isfinite(v)) return i;
-      i = j - 1;
-    }
-  }
-  return std::string::npos;
+  return scan_outside_strings(text, [&](size_t i) -> size_t {
+    const char c = text[i];
+    if (c != '-' && !(c >= '0' && c <= '9')) return i;
+    size_t j = i;
+    while (j < text.size() && std::strchr("+-0123456789.eE", text[j])) ++j;
+    const double v = std::strtod(text.substr(i, j - i).c_str(), nullptr);
+    return std::isfinite(v) ? j - 1 : std::string::npos;
+  });
 }
 
 void check_finite(const Json& j, const std::string& ptr, const std::string& file) {

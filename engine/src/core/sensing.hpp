@@ -58,6 +58,10 @@ class Sensing {
 // radius is the vehicle's collision radius. Throws InputError for bad meshes.
 std::unique_ptr<Sensing> make_sensing(const Scenario& sc, double radius, int threads);
 
+// Checks the sensing part of a scenario (the LIDAR's keys) without loading the world.
+// Throws InputError naming the file and pointer.
+void check_sensing_config(const Scenario& sc);
+
 }  // namespace cavern
 
 #endif  // CAVERN_CORE_SENSING_HPP

@@ -23,6 +23,14 @@
 namespace cavern {
 namespace fs = std::filesystem;
 
+static LidarConfig parse_lidar(const Scenario& sc) {
+  try {
+    return lidar_param_table().parse(*sc.lidar, "/sensors/lidar");
+  } catch (const ParamError& e) {
+    throw InputError(located(sc.file, "", e.what()));
+  }
+}
+
 namespace {
 
 double cpu_now() {
@@ -91,12 +99,7 @@ class WorldSensing final : public Sensing {
     world_ = World::load(mesh, tf);
     monitor_ = std::make_unique<Monitor>(world_, radius);
     if (sc.lidar) {
-      LidarConfig cfg;
-      try {
-        cfg = lidar_param_table().parse(*sc.lidar, "/sensors/lidar");
-      } catch (const ParamError& e) {
-        throw InputError(located(sc.file, "", e.what()));
-      }
+      const LidarConfig cfg = parse_lidar(sc);
       try {
         lidar_ = std::make_unique<Lidar>(cfg, world_, threads,
                                          stream_seed(static_cast<uint64_t>(sc.seed), "lidar"));
@@ -214,6 +217,14 @@ class WorldSensing final : public Sensing {
 };
 
 }  // namespace
+
+void check_sensing_config(const Scenario& sc) {
+  if (!sc.lidar) return;
+  if (!sc.world.present)
+    throw InputError(
+        located(sc.file, "/sensors/lidar", "a LIDAR needs a world (world.mesh or world.cave)"));
+  parse_lidar(sc);
+}
 
 std::unique_ptr<Sensing> make_sensing(const Scenario& sc, double radius, int threads) {
   if (!sc.world.present) {

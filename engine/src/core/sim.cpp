@@ -306,9 +306,10 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
     std::vector<std::string> cols = {"t", "x", "y", "z", "vx", "vy", "vz", "speed"};
     if (att >= 0) cols.insert(cols.end(), {"roll", "pitch", "yaw"});
     cols.insert(cols.end(),
-                {"vdes_x", "vdes_y", "vdes_z", "vdes_yawrate", "vdes_speed", "vsafe_x", "vsafe_y",
-                 "vsafe_z", "vsafe_yawrate", "vsafe_speed", "dist_x", "dist_y", "dist_z", "h_T",
-                 "lambda", "backup_active", "cloud_dist_m", "clearance_m", "collided"});
+                {"vdes_x",        "vdes_y",       "vdes_z",      "vdes_yawrate",  "vdes_speed",
+                 "vsafe_x",       "vsafe_y",      "vsafe_z",     "vsafe_yawrate", "vsafe_speed",
+                 "dist_x",        "dist_y",       "dist_z",      "h_T",           "lambda",
+                 "backup_active", "cloud_dist_m", "clearance_m", "collided",      "coverage"});
     ts.header(cols);
   }
   std::ostringstream timing_csv;
@@ -590,11 +591,15 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   s["monitor_exact_queries"] = ms.enabled ? Json(ms.exact_queries) : Json();
   s["world_triangles"] = sensing->triangles();
   const double cpu_total = process_cpu_s() - cpu_start;
-  s["cpu_s"] = {{"physics", cpu_physics}, {"lidar", sensing->cpu_lidar_s()},
-                {"mapping", cpu_mapping},  // coverage queries; the planner's own mapping is in
-                                           // planner         {"planner", cpu_planner},
-                {"filters", cpu_filters}, {"monitor", sensing->cpu_monitor_s()},
-                {"io", cpu_io},           {"total", cpu_total}};
+  s["cpu_s"] = {{"physics", cpu_physics},
+                {"lidar", sensing->cpu_lidar_s()},
+                // mapping: the engine's coverage queries (the planner's own map is inside planner)
+                {"mapping", cpu_mapping},
+                {"planner", cpu_planner},
+                {"filters", cpu_filters},
+                {"monitor", sensing->cpu_monitor_s()},
+                {"io", cpu_io},
+                {"total", cpu_total}};
   s["filter_call_us"] = {
       {"p50", num_or_null(percentile(filter_us, 0.5))},
       {"p99", num_or_null(percentile(filter_us, 0.99))},
