@@ -10,7 +10,7 @@ if(CAVERN_SANITIZE)
   add_link_options(-fsanitize=${CAVERN_SANITIZE})
 endif()
 # Interval arithmetic needs the compiler to respect rounding-mode changes.
-# Never -ffast-math anywhere: it breaks every rounding policy (FACTS.md).
+# Never enable fast-math anywhere: it breaks every rounding policy (FACTS.md).
 function(cavern_interval_sources)
   set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "-frounding-math")
 endfunction()
