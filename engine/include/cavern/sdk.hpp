@@ -7,7 +7,8 @@
 //   using Params = MyParams;                            // plain struct with defaults
 //   static const cavern::ParamTable<Params>& param_table();
 //   MyPlugin(const Params& p, const cavern_host* host); // may throw; host is NULL for
-//                                                      // vehicles and backups
+//                                                      // vehicles and backups, which may
+//                                                      // instead have MyPlugin(const Params&)
 //
 // and, by kind:
 //   vehicle: cavern_vehicle_info info() const;
@@ -38,6 +39,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "cavern/interval.hpp"
 #include "cavern/params.hpp"
@@ -173,7 +175,11 @@ void* create(const char* params_json, const cavern_host* host, char* err, size_t
   try {
     auto params = C::param_table().parse_text(params_json ? params_json : "");
     auto inst = std::make_unique<Instance<C>>();
-    inst->obj = std::make_unique<C>(params, host);
+    // Classes that need no host services (vehicles, backups) may take the params alone.
+    if constexpr (std::is_constructible_v<C, const typename C::Params&, const cavern_host*>)
+      inst->obj = std::make_unique<C>(params, host);
+    else
+      inst->obj = std::make_unique<C>(params);
     return inst.release();
   } catch (const std::exception& e) {
     write_error(err, err_len, e.what());
