@@ -16,7 +16,7 @@ cavern_add_test(NAME filters_test
 if(benchmark_FOUND)
   add_executable(cavern_bench_filters bench_filters.cpp ${_filter_srcs} ${_interval_srcs})
   cavern_interval_sources(${_interval_srcs})
-  target_link_libraries(cavern_bench_filters PRIVATE cavern_sdk cavern_warnings benchmark::benchmark
+  target_link_libraries(cavern_bench_filters PRIVATE cavern_engine cavern_sdk cavern_warnings benchmark::benchmark
                         nanoflann::nanoflann)
   target_include_directories(cavern_bench_filters PRIVATE ${PROJECT_SOURCE_DIR}/tests
                              ${PROJECT_SOURCE_DIR}/plugins)

@@ -5,90 +5,26 @@
 //
 // Workload: quadrotor16 flying at up to 5 m/s at a wall, states recorded from a closed loop
 // with the nominal backup filter (so the calls include the braking phase next to the wall);
-// cloud: the wall x = 12 m and the floor z = 0 sampled every 0.1 m (~20k points) in a
-// nanoflann KD-tree (box_distance exact: nearest to the box centre, then a radius search).
+// cloud: the wall x = 12 m and the floor z = 0 sampled every 0.1 m (~16.5k points) in the
+// engine's own obstacle index (cavern::Obstacles: nanoflann KD-tree, exact box distance by a
+// pruned descent), so the queries cost what they cost in a run.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
 #include <ctime>
-#include <nanoflann.hpp>
 
 #include "filter_test_util.hpp"
 #include "filters/backup/backup_filter.hpp"
 #include "filters/cbf_qp/cbf_qp.hpp"
 #include "filters/gatekeeper/gatekeeper.hpp"
 #include "filters/geofence/geofence.hpp"
+#include "world/obstacles.hpp"
 
 namespace {
 
 using namespace cavern;
 using namespace cavern::test;
-
-class KdCloud {
- public:
-  explicit KdCloud(std::vector<double> pts)
-      : pts_(std::move(pts)), tree_(3, *this, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {
-    tree_.buildIndex();
-    abi_.ctx = this;
-    abi_.count = kdtree_get_point_count();
-    abi_.points = pts_.data();
-    abi_.nearest = [](void* c, const double* p, size_t* i) {
-      return static_cast<KdCloud*>(c)->nearest(p, i);
-    };
-    abi_.box_distance = [](void* c, const double* lo, const double* hi) {
-      return static_cast<KdCloud*>(c)->box_distance(lo, hi);
-    };
-    abi_.within = nullptr;
-    abi_.k_nearest = [](void* c, const double* p, size_t k, size_t* out) {
-      auto* s = static_cast<KdCloud*>(c);
-      std::vector<double> d(k);
-      return s->tree_.knnSearch(p, k, out, d.data());
-    };
-  }
-  const cavern_obstacles* abi() const { return &abi_; }
-  size_t kdtree_get_point_count() const { return pts_.size() / 3; }
-  double kdtree_get_pt(size_t i, size_t d) const { return pts_[3 * i + d]; }
-  template <class B>
-  bool kdtree_get_bbox(B&) const {
-    return false;
-  }
-  double nearest(const double* p, size_t* idx) const {
-    size_t i = 0;
-    double d2 = 0;
-    tree_.knnSearch(p, 1, &i, &d2);
-    if (idx) *idx = i;
-    return std::sqrt(d2);
-  }
-  double box_distance(const double* lo, const double* hi) const {
-    double c[3], hd2 = 0;
-    for (int a = 0; a < 3; ++a) {
-      c[a] = 0.5 * (lo[a] + hi[a]);
-      hd2 += 0.25 * (hi[a] - lo[a]) * (hi[a] - lo[a]);
-    }
-    const double r = nearest(c, nullptr) + std::sqrt(hd2);
-    std::vector<std::pair<size_t, double>> hits;
-    tree_.radiusSearch(c, r * r * (1 + 1e-12), hits, nanoflann::SearchParams(32, 0, false));
-    double best = INFINITY;
-    for (const auto& h : hits) {
-      const double* o = &pts_[3 * h.first];
-      double d = 0;
-      for (int a = 0; a < 3; ++a) {
-        const double e = std::max({lo[a] - o[a], 0.0, o[a] - hi[a]});
-        d += e * e;
-      }
-      best = std::min(best, d);
-    }
-    return std::sqrt(best);
-  }
-
- private:
-  std::vector<double> pts_;
-  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, KdCloud>,
-                                                   KdCloud, 3, size_t>;
-  Tree tree_;
-  cavern_obstacles abi_{};
-};
 
 std::vector<double> scene_points() {
   std::vector<double> p;
@@ -102,20 +38,21 @@ std::vector<double> scene_points() {
 struct World {
   QuadOwned quad;
   StopHoverOwned stop;
-  KdCloud cloud{scene_points()};
+  Obstacles cloud;
   std::vector<std::vector<double>> states;
   const cavern_uncertainty unc{0.05, 0.05, 0.5 * M_PI / 180, 1.0 * M_PI / 180, 1.0};
   filters::Predictor predictor() {
     return {VehicleRef(vehicle_ref(quad)), BackupRef(backup_ref(stop))};
   }
   World() {
+    cloud.set_points(scene_points());
     filters::BackupFilter f(filters::BackupParams{}, predictor(), unc, 0.01);
     Plant plant(vehicle_ref(quad), 0.001, 0.01);
     const double p0[3] = {0, 0, 1.5};
     quad.model().hover_state(p0, 0.0, plant.x().data());
     const double v_in[4] = {5, 0, 0, 0};
     for (int k = 0; k < 600; ++k) {
-      cavern_filter_input in{k * 0.01, plant.x().data(), 16, v_in, cloud.abi()};
+      cavern_filter_input in{k * 0.01, plant.x().data(), 16, v_in, &cloud.abi()};
       cavern_filter_output out = fresh_output();
       f.filter(in, out);
       plant.step(out.v_safe);
@@ -137,7 +74,7 @@ void measure(benchmark::State& state, F& filter) {
   size_t i = 0;
   for (auto _ : state) {
     const auto& x = w.states[i++ % w.states.size()];
-    cavern_filter_input in{0.0, x.data(), 16, v_in, w.cloud.abi()};
+    cavern_filter_input in{0.0, x.data(), 16, v_in, &w.cloud.abi()};
     cavern_filter_output out = fresh_output();
     // Thread CPU time: robust to other processes sharing the cores.
     timespec t0{}, t1{};

@@ -117,7 +117,7 @@ void check_vehicle_twin(const char* name, const char* params) {
   EXPECT_EQ(x, x_model);
   x[3] += 0.5;  // moving, so that the controller and f have work to do
   const double v_des[4] = {1.0, -0.5, 0.2, 0.1};
-  double u[4], u_model[4];
+  double u[CAVERN_MAX_INPUT], u_model[CAVERN_MAX_INPUT];
   ASSERT_EQ(vt->controller(self, x.data(), v_des, u), 0);
   model.controller(x.data(), v_des, u_model);
   for (int i = 0; i < 4; ++i) EXPECT_EQ(u[i], u_model[i]);

@@ -402,5 +402,76 @@ TEST(Quadrotor16, RandomCommandsStayStable) {
   EXPECT_LT(worst_end_error, 0.1);
 }
 
+// ---------------------------------------------------------------- integral action
+
+// Hover under 1 N force steps (1 s on, 1 s off, 10 s) along one world axis, v_des = 0; returns
+// the largest displacement along that axis and the state dimension seen.
+struct PushResult {
+  double max_displacement_m = 0;
+  double max_speed_mps = 0;
+};
+PushResult push(const Model& m, int axis) {
+  std::array<double, Model::kMaxStateDim> x{};
+  const double pos[3] = {0, 0, 1.5};
+  m.hover_state(pos, 0.7, x.data());
+  std::array<double, Model::kMaxInputDim> u{};
+  PushResult r;
+  const double v0[4] = {0, 0, 0, 0};
+  for (long k = 0; k < 10000; ++k) {
+    double d[3] = {0, 0, 0};
+    d[axis] = std::fmod(k * 0.001, 2.0) < 1.0 ? 1.0 : 0.0;
+    if (k % 10 == 0) m.controller(x.data(), v0, u.data());
+    test::rk4_step(m, x, u.data(), d, 0.001);
+    r.max_displacement_m = std::max(r.max_displacement_m, std::fabs(x[axis] - pos[axis]));
+    r.max_speed_mps = std::max(r.max_speed_mps, std::fabs(x[Model::kVx + axis]));
+  }
+  return r;
+}
+
+TEST(Quadrotor16, IntegralActionHoldsAgainstForceSteps) {
+  Model::Params pi;
+  pi.gain_v_i = 0.15;
+  pi.gain_vz_i = 1.0;
+  const Model pd, pid(pi);
+  EXPECT_EQ(pd.info().state_dim, 16u);
+  EXPECT_EQ(pid.info().state_dim, 19u);
+  EXPECT_EQ(pid.info().input_dim, 7u);
+  EXPECT_STREQ(pid.info().state_names[Model::kInt], "ix");
+  for (int axis = 0; axis < 3; ++axis) {
+    const PushResult without = push(pd, axis), with = push(pid, axis);
+    // The PD loop drifts without bound (a steady velocity error per push); the PI loop holds.
+    EXPECT_GT(without.max_displacement_m, 1.0) << axis;
+    EXPECT_LT(with.max_displacement_m, 0.4) << axis;
+    EXPECT_LT(with.max_displacement_m, 0.4 * without.max_displacement_m) << axis;
+  }
+}
+
+TEST(Quadrotor16, IntegralActionKeepsHoverAndStepResponse) {
+  Model::Params pi;
+  pi.gain_v_i = 0.15;
+  pi.gain_vz_i = 1.0;
+  const Model m(pi);
+  std::array<double, Model::kMaxStateDim> x{}, xd{};
+  const double pos[3] = {1, 2, 3};
+  m.hover_state(pos, 0.3, x.data());
+  std::array<double, Model::kMaxInputDim> u{};
+  const double v0[4] = {0, 0, 0, 0};
+  m.controller(x.data(), v0, u.data());
+  m.dynamics(x.data(), u.data(), nullptr, xd.data());
+  for (int i = 0; i < Model::kMaxStateDim; ++i)
+    EXPECT_NEAR(xd[i], 0.0, i >= Model::kOmega1 && i < Model::kInt ? 1e-9 * x[i] : 1e-12) << i;
+  // A 2 m/s step: the integral band keeps the P term in charge, so it settles as the PD loop.
+  double settled = 0, overshoot = 0;
+  const double v2[4] = {2, 0, 0, 0};
+  for (long k = 0; k < 5000; ++k) {
+    if (k % 10 == 0) m.controller(x.data(), v2, u.data());
+    test::rk4_step(m, x, u.data(), nullptr, 0.001);
+    if (std::fabs(x[Model::kVx] - 2.0) > 0.1) settled = (k + 1) * 0.001;
+    overshoot = std::max(overshoot, x[Model::kVx] - 2.0);
+  }
+  EXPECT_LT(settled, Model::kSettlingHorizontalS);
+  EXPECT_LT(overshoot, 0.1);
+}
+
 }  // namespace
 }  // namespace cavern::plugins

@@ -31,7 +31,7 @@ void simulate(const Model& m, std::array<double, N>& x, double duration_s, doubl
               const std::function<void(double, const std::array<double, N>&)>& observe) {
   const long steps = std::lround(duration_s / physics_dt);
   const long ratio = std::max(1L, std::lround(control_dt / physics_dt));
-  std::array<double, M> u{};
+  std::array<double, (M > 8 ? M : 8)> u{};  // room for optional inputs (CAVERN_MAX_INPUT)
   for (long k = 0; k < steps; ++k) {
     const double t = k * physics_dt;
     if (k % ratio == 0) {

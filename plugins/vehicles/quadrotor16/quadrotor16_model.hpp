@@ -4,6 +4,11 @@
 //              R = Rz(yaw) Ry(pitch) Rx(roll), body to world) | wx, wy, wz (rad/s, body) |
 //              Omega1..Omega4 (rotor speeds, rad/s).
 // Input (4):   motor voltages V1..V4 (V).
+// Optional integral action (gain_v_i > 0 or gain_vz_i > 0; off by default, as in the paper):
+//              three more states ix, iy, iz (m, world) = the integral of the velocity error
+//              v_des - v that the controller integrates, and three more inputs ex, ey, ez
+//              (m/s), the error held over the control period, so that i' = e is part of f and
+//              the prediction models of the filters integrate it like any other state.
 // Disturbance: d, an external force on the centre of mass (N, world), added to (13a).
 //
 // Dynamics, Eq. (13)-(16):
@@ -43,7 +48,15 @@
 //    steady-state rotor speed balances gravity over cos(phi) cos(theta): from (15a),
 //    4 kf Omega_h^2 cos(phi) cos(theta) = M g; from (16) at steady state,
 //    V_h = Omega_h / Kv + Kv R kt Omega_h^2. cos(phi) cos(theta) is floored at 0.5 (60 deg);
-//  - every V_i is saturated to [v_min_v, v_max_v].
+//  - every V_i is saturated to [v_min_v, v_max_v];
+//  - integral action (optional): theta_des += K_vi i_fwd, phi_des -= K_vi i_left (the integral
+//    rotated into the yaw frame like the error, before the tilt saturation) and
+//    u_z += K_vzi i_z. Why: with the PD loop alone, a constant force F leaves a steady velocity
+//    error of F / (M g K_v) (0.43 m/s for 1 N with the defaults), so "stop and hover" is not a
+//    hover under a disturbance and the vehicle drifts into whatever is near; the integral
+//    removes it (PX4's velocity loop is a PID for the same reason). Anti-windup: conditional
+//    integration, e_a is fed as 0 while |i_a| >= integral_limit_m and e_a pushes it further,
+//    or while |e_a| >= integral_band_mps (large transients are the P term's job).
 //
 // Parameters (JSON key, unit, default, source). All optional. The defaults describe a
 // generic F450-class quadrotor (2212 920 rpm/V motors, 10x4.5 in propellers, 3S battery);
@@ -79,6 +92,13 @@
 //  gain_theta_d        V s/rad      0.16     k_theta, Eq. (20).
 //  gain_psi_d          V s/rad      1.2      k_psi, Eq. (21).
 //  max_tilt_deg        deg          30       saturation of the roll/pitch set-points.
+//  gain_v_i            rad/m        0        K_vi, horizontal velocity-error integral to tilt
+//                                            (0 = off; 0.08 rejects a 1 N step, see below).
+//  gain_vz_i           V/m          0        K_vzi, vertical velocity-error integral (0 = off;
+//                                            0.5 with the defaults).
+//  integral_limit_m    m            1.5      anti-windup bound on |i_a|.
+//  integral_band_mps   m/s          0.5      e_a is integrated only while |e_a| < this, so a
+//                                            velocity step does not wind the integral up.
 // Gains: placed on the model linearised at hover (motor pole 17 rad/s; attitude loop
 // s^3 + p s^2 + p B k_d s + p B K_p with B = 67 rad/s^2/V; vertical and yaw loops near
 // 4 rad/s crossover), then refined on the nonlinear closed loop with the motors, RK4 at 1 ms
@@ -125,14 +145,30 @@ struct Quadrotor16Params {
   double gain_theta_d = 0.16;
   double gain_psi_d = 1.2;
   double max_tilt_deg = 30.0;
+  double gain_v_i = 0.0;
+  double gain_vz_i = 0.0;
+  double integral_limit_m = 1.5;
+  double integral_band_mps = 0.5;
 };
 
 class Quadrotor16Model {
  public:
-  static constexpr int kStateDim = 16;
+  static constexpr int kStateDim = 16;  // without integral action
   static constexpr int kInputDim = 4;
-  // State indices.
-  enum : int { kX = 0, kVx = 3, kRoll = 6, kPitch = 7, kYaw = 8, kWx = 9, kOmega1 = 12 };
+  static constexpr int kMaxStateDim = 19;  // with integral action
+  static constexpr int kMaxInputDim = 7;
+  // State indices; kInt and kErr only exist with integral action.
+  enum : int {
+    kX = 0,
+    kVx = 3,
+    kRoll = 6,
+    kPitch = 7,
+    kYaw = 8,
+    kWx = 9,
+    kOmega1 = 12,
+    kInt = 16,
+    kErr = 4
+  };
 
   // Settling times (s) that the default gains meet for 2 m/s velocity steps and a 1 rad/s
   // yaw-rate step from hover: time after which the tracking error stays within 5% of the
@@ -188,6 +224,17 @@ class Quadrotor16Model {
                  non_negative()),
           number("max_tilt_deg", &P::max_tilt_deg, "deg",
                  "saturation of the roll and pitch set-points", Range{0.0, 80.0, true, false}),
+          number("gain_v_i", &P::gain_v_i, "rad/m",
+                 "K_vi, horizontal velocity-error integral gain (0 = no integral action)",
+                 non_negative()),
+          number("gain_vz_i", &P::gain_vz_i, "V/m",
+                 "K_vzi, vertical velocity-error integral gain (0 = no integral action)",
+                 non_negative()),
+          number("integral_limit_m", &P::integral_limit_m, "m",
+                 "anti-windup bound on each velocity-error integral", positive()),
+          number("integral_band_mps", &P::integral_band_mps, "m/s",
+                 "an error component is integrated only while its magnitude is below this",
+                 positive()),
       };
       t.with_check([](const P& p, const std::string& base) {
         if (!(p.v_max_v > p.v_min_v))
@@ -207,6 +254,9 @@ class Quadrotor16Model {
   Quadrotor16Model() = default;
   explicit Quadrotor16Model(const Params& p) : p_(p) {}
   const Params& params() const { return p_; }
+  bool has_integral() const { return p_.gain_v_i > 0 || p_.gain_vz_i > 0; }
+  int state_dim() const { return has_integral() ? kMaxStateDim : kStateDim; }
+  int input_dim() const { return has_integral() ? kMaxInputDim : kInputDim; }
 
   // x_dot = f(x, u, d), written once for double and for cavern::IntervalRaw.
   // The interval instantiation lives in quadrotor16_interval.cpp (compiled with
@@ -238,29 +288,39 @@ class Quadrotor16Model {
     return steady_voltage(hover_speed(roll, pitch));
   }
 
-  // Cascade PD velocity controller, Eq. (17)-(21) with the sign decisions documented above.
+  // Cascade PD velocity controller, Eq. (17)-(21) with the sign decisions documented above,
+  // plus the optional integral action.
   void controller(const double* x, const double* v_des, double* u) const {
     const double roll = x[kRoll], pitch = x[kPitch], yaw = x[kYaw];
-    const double ex = v_des[0] - x[kVx], ey = v_des[1] - x[kVx + 1];
+    const double ex = v_des[0] - x[kVx], ey = v_des[1] - x[kVx + 1], ez = v_des[2] - x[kVx + 2];
     const double cy = std::cos(yaw), sy = std::sin(yaw);
-    const double e_fwd = cy * ex + sy * ey;
-    const double e_left = -sy * ex + cy * ey;
+    const bool integral = has_integral();
+    const double ix = integral ? x[kInt] : 0.0, iy = integral ? x[kInt + 1] : 0.0,
+                 iz = integral ? x[kInt + 2] : 0.0;
+    const double e_fwd = cy * ex + sy * ey, i_fwd = cy * ix + sy * iy;
+    const double e_left = -sy * ex + cy * ey, i_left = -sy * ix + cy * iy;
     const double tilt = p_.max_tilt_deg * std::numbers::pi / 180.0;
-    const double pitch_des = std::clamp(p_.gain_v * e_fwd, -tilt, tilt);
-    const double roll_des = std::clamp(-p_.gain_v * e_left, -tilt, tilt);
+    const double pitch_des = std::clamp(p_.gain_v * e_fwd + p_.gain_v_i * i_fwd, -tilt, tilt);
+    const double roll_des = std::clamp(-p_.gain_v * e_left - p_.gain_v_i * i_left, -tilt, tilt);
     const double u_phi = p_.gain_phi_p * (roll_des - roll) - p_.gain_phi_d * x[kWx];
     const double u_theta = p_.gain_theta_p * (pitch_des - pitch) - p_.gain_theta_d * x[kWx + 1];
     const double u_psi = p_.gain_psi_d * (v_des[3] - x[kWx + 2]);
-    const double u_z = p_.gain_vz * (v_des[2] - x[kVx + 2]) + hover_voltage(roll, pitch);
+    const double u_z = p_.gain_vz * ez + p_.gain_vz_i * iz + hover_voltage(roll, pitch);
     for (int i = 0; i < 4; ++i) {
       const double v = u_z + kRollSign[i] * u_phi + kPitchSign[i] * u_theta + kYawSign[i] * u_psi;
       u[i] = std::clamp(v, p_.v_min_v, p_.v_max_v);
+    }
+    if (!integral) return;
+    const double e[3] = {ex, ey, ez}, in[3] = {ix, iy, iz};
+    for (int a = 0; a < 3; ++a) {
+      const bool wind_up = std::fabs(in[a]) >= p_.integral_limit_m && e[a] * in[a] > 0;
+      u[kErr + a] = wind_up || std::fabs(e[a]) > p_.integral_band_mps ? 0.0 : e[a];
     }
   }
 
   // Level hover at a position and yaw: zero velocity, tilt and rates; rotors at hover speed.
   void hover_state(const double* position, double yaw, double* x) const {
-    for (int i = 0; i < kStateDim; ++i) x[i] = 0.0;
+    for (int i = 0; i < state_dim(); ++i) x[i] = 0.0;
     for (int i = 0; i < 3; ++i) x[kX + i] = position[i];
     x[kYaw] = wrap_angle(yaw);
     const double w = hover_speed(0.0, 0.0);
@@ -317,13 +377,14 @@ class Quadrotor16Model {
   }
 
   cavern_vehicle_info info() const {
-    static const char* const kStateNames[kStateDim] = {
-        "x",   "y",  "z",  "vx", "vy",     "vz",     "roll",   "pitch",
-        "yaw", "wx", "wy", "wz", "omega1", "omega2", "omega3", "omega4"};
-    static const char* const kInputNames[kInputDim] = {"v1", "v2", "v3", "v4"};
+    static const char* const kStateNames[kMaxStateDim] = {
+        "x",      "y",      "z",      "vx",     "vy", "vz", "roll", "pitch", "yaw", "wx",
+        "wy",     "wz",     "omega1", "omega2", "omega3", "omega4", "ix", "iy", "iz"};
+    static const char* const kInputNames[kMaxInputDim] = {"v1", "v2", "v3", "v4",
+                                                          "ex", "ey", "ez"};
     cavern_vehicle_info i{};
-    i.state_dim = kStateDim;
-    i.input_dim = kInputDim;
+    i.state_dim = static_cast<uint32_t>(state_dim());
+    i.input_dim = static_cast<uint32_t>(input_dim());
     i.collision_radius_m = p_.collision_radius_m;
     i.mass_kg = p_.mass_kg;
     i.state_names = kStateNames;
@@ -380,6 +441,9 @@ void Quadrotor16Model::f(const S* x, const double* u, const S* d, S* xdot) const
     const S current = (S(u[i]) - om[i] / p.kv_radps_per_v) / p.resistance_ohm;
     xdot[kOmega1 + i] = (current / p.kv_radps_per_v - S(p.kt) * *osq[i]) / p.rotor_inertia_kgm2;
   }
+  // Integral action: i' = the held velocity error.
+  if (has_integral())
+    for (int j = 0; j < 3; ++j) xdot[kInt + j] = S(u[kErr + j]);
 }
 
 extern template void Quadrotor16Model::f<IntervalRaw>(const IntervalRaw*, const double*,
