@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <deque>
 #include <random>
 
 #include "world/lidar.hpp"
@@ -38,57 +39,86 @@ TEST(Obstacles, EmptyCloud) {
   EXPECT_TRUE(std::isinf(abi.nearest(abi.ctx, p, nullptr)));
 }
 
+namespace {
+// 300 random queries of every kind against a brute force over pts (= o.points()).
+void expect_brute_force(const Obstacles& o, const std::vector<double>& pts, uint64_t seed) {
+  const size_t n = pts.size() / 3;
+  ASSERT_EQ(o.size(), n);
+  std::mt19937_64 rng(seed + 100);
+  std::uniform_real_distribution<double> u(-14, 14), s(0, 4);
+  for (int q = 0; q < 300; ++q) {
+    const Eigen::Vector3d p(u(rng), u(rng), u(rng));
+    // nearest
+    double best = 1e300;
+    size_t bi = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const double d = (at(pts, i) - p).norm();
+      if (d < best) best = d, bi = i;
+    }
+    size_t idx = 0;
+    EXPECT_NEAR(o.nearest(p, &idx), best, 1e-12);
+    EXPECT_EQ(idx, bi);
+    // box distance, boxes of assorted shapes, some containing points
+    const Eigen::Vector3d half(s(rng), s(rng), 0.1 * s(rng));
+    const Eigen::Vector3d lo = p - half, hi = p + half;
+    double bb = 1e300;
+    for (size_t i = 0; i < n; ++i) bb = std::min(bb, box_point(lo, hi, at(pts, i)));
+    EXPECT_NEAR(o.box_distance(lo, hi), bb, 1e-12);
+    const double lo_a[3] = {lo.x(), lo.y(), lo.z()}, hi_a[3] = {hi.x(), hi.y(), hi.z()};
+    EXPECT_NEAR(o.abi().box_distance(o.abi().ctx, lo_a, hi_a), bb, 1e-12);
+    // radius, nearest first
+    const double r = s(rng);
+    std::vector<std::pair<double, size_t>> in;
+    for (size_t i = 0; i < n; ++i) {
+      const double d = (at(pts, i) - p).norm();
+      if (d <= r) in.emplace_back(d, i);
+    }
+    std::sort(in.begin(), in.end());
+    std::vector<size_t> out(8);
+    const size_t total = o.within(p, r, out.data(), out.size());
+    EXPECT_EQ(total, in.size());
+    for (size_t i = 0; i < std::min(total, out.size()); ++i)
+      EXPECT_NEAR((at(pts, out[i]) - p).norm(), in[i].first, 1e-12);
+    // k nearest
+    std::vector<double> all(n);
+    for (size_t i = 0; i < n; ++i) all[i] = (at(pts, i) - p).norm();
+    std::sort(all.begin(), all.end());
+    size_t kn[6];
+    const size_t got = o.k_nearest(p, 6, kn);
+    EXPECT_EQ(got, std::min<size_t>(6, n));
+    for (size_t i = 0; i < got; ++i) EXPECT_NEAR((at(pts, kn[i]) - p).norm(), all[i], 1e-12);
+  }
+}
+}  // namespace
+
 TEST(Obstacles, QueriesEqualBruteForce) {
   for (uint64_t seed : {1u, 2u, 3u}) {
     const size_t n = seed == 1 ? 5 : 3000;
     const auto pts = random_cloud(n, seed);
     Obstacles o;
     o.set_points(pts);
-    ASSERT_EQ(o.size(), n);
-    std::mt19937_64 rng(seed + 100);
-    std::uniform_real_distribution<double> u(-14, 14), s(0, 4);
-    for (int q = 0; q < 300; ++q) {
-      const Eigen::Vector3d p(u(rng), u(rng), u(rng));
-      // nearest
-      double best = 1e300;
-      size_t bi = 0;
-      for (size_t i = 0; i < n; ++i) {
-        const double d = (at(pts, i) - p).norm();
-        if (d < best) best = d, bi = i;
-      }
-      size_t idx = 0;
-      EXPECT_NEAR(o.nearest(p, &idx), best, 1e-12);
-      EXPECT_EQ(idx, bi);
-      // box distance, boxes of assorted shapes, some containing points
-      const Eigen::Vector3d half(s(rng), s(rng), 0.1 * s(rng));
-      const Eigen::Vector3d lo = p - half, hi = p + half;
-      double bb = 1e300;
-      for (size_t i = 0; i < n; ++i) bb = std::min(bb, box_point(lo, hi, at(pts, i)));
-      EXPECT_NEAR(o.box_distance(lo, hi), bb, 1e-12);
-      const double lo_a[3] = {lo.x(), lo.y(), lo.z()}, hi_a[3] = {hi.x(), hi.y(), hi.z()};
-      EXPECT_NEAR(o.abi().box_distance(o.abi().ctx, lo_a, hi_a), bb, 1e-12);
-      // radius, nearest first
-      const double r = s(rng);
-      std::vector<std::pair<double, size_t>> in;
-      for (size_t i = 0; i < n; ++i) {
-        const double d = (at(pts, i) - p).norm();
-        if (d <= r) in.emplace_back(d, i);
-      }
-      std::sort(in.begin(), in.end());
-      std::vector<size_t> out(8);
-      const size_t total = o.within(p, r, out.data(), out.size());
-      EXPECT_EQ(total, in.size());
-      for (size_t i = 0; i < std::min(total, out.size()); ++i)
-        EXPECT_NEAR((at(pts, out[i]) - p).norm(), in[i].first, 1e-12);
-      // k nearest
-      std::vector<double> all(n);
-      for (size_t i = 0; i < n; ++i) all[i] = (at(pts, i) - p).norm();
-      std::sort(all.begin(), all.end());
-      size_t kn[6];
-      const size_t got = o.k_nearest(p, 6, kn);
-      EXPECT_EQ(got, std::min<size_t>(6, n));
-      for (size_t i = 0; i < got; ++i) EXPECT_NEAR((at(pts, kn[i]) - p).norm(), all[i], 1e-12);
+    expect_brute_force(o, pts, seed);
+  }
+}
+
+// Several scans, one tree each: the queries still equal a brute force over all kept points,
+// and indices refer to the concatenation oldest first. Scans overlap, are apart, or are empty.
+TEST(Obstacles, MultiScanQueriesEqualBruteForce) {
+  Obstacles o;
+  std::deque<std::vector<double>> kept;
+  for (uint64_t k = 0; k < 7; ++k) {
+    cavern::Scan s;
+    if (k != 3) {
+      s.points_world = random_cloud(k == 5 ? 1 : 800, 50 + k, k % 2 ? 4 : 9);
+      for (size_t i = 0; i < s.points_world.size(); i += 3) s.points_world[i] += 3.0 * k;
     }
+    o.update(s, 4);
+    kept.push_back(s.points_world);
+    if (kept.size() > 4) kept.pop_front();
+    std::vector<double> all;
+    for (const auto& v : kept) all.insert(all.end(), v.begin(), v.end());
+    EXPECT_EQ(o.points(), all);
+    expect_brute_force(o, all, 200 + k);
   }
 }
 

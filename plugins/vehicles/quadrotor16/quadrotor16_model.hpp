@@ -117,7 +117,9 @@
 #include <cavern/interval.hpp>
 #include <cavern/params.hpp>
 #include <cmath>
+#include <cstring>
 #include <numbers>
+#include <type_traits>
 
 namespace cavern::plugins {
 
@@ -402,9 +404,31 @@ void Quadrotor16Model::f(const S* x, const double* u, const S* d, S* xdot) const
   using std::sin;
   using std::sqrt;
   const Params& p = p_;
-  const S sr = sin(x[kRoll]), cr = cos(x[kRoll]);
-  const S sp = sin(x[kPitch]), cp = cos(x[kPitch]);
-  const S sy = sin(x[kYaw]), cy = cos(x[kYaw]);
+  S sr, cr, sp, cp, sy, cy;
+  if constexpr (std::is_same_v<S, IntervalRaw>) {
+    // The interval flow evaluates f on boxes that often differ only in the rotor speeds (its
+    // face bounds), and the six interval sin/cos are most of an evaluation's cost (glibc's
+    // cos also switches the rounding mode back and forth); reuse them when the three angle
+    // intervals are bit-identical to the previous evaluation on this thread.
+    struct TrigCache {
+      double key[6] = {NAN, NAN, NAN, NAN, NAN, NAN};
+      S v[6];
+    };
+    thread_local TrigCache c;
+    const double key[6] = {x[kRoll].lower(),  x[kRoll].upper(), x[kPitch].lower(),
+                           x[kPitch].upper(), x[kYaw].lower(),  x[kYaw].upper()};
+    if (std::memcmp(key, c.key, sizeof key) != 0) {
+      c.v[0] = sin(x[kRoll]), c.v[1] = cos(x[kRoll]);
+      c.v[2] = sin(x[kPitch]), c.v[3] = cos(x[kPitch]);
+      c.v[4] = sin(x[kYaw]), c.v[5] = cos(x[kYaw]);
+      std::memcpy(c.key, key, sizeof key);
+    }
+    sr = c.v[0], cr = c.v[1], sp = c.v[2], cp = c.v[3], sy = c.v[4], cy = c.v[5];
+  } else {
+    sr = sin(x[kRoll]), cr = cos(x[kRoll]);
+    sp = sin(x[kPitch]), cp = cos(x[kPitch]);
+    sy = sin(x[kYaw]), cy = cos(x[kYaw]);
+  }
   const S o1 = sq(x[kOmega1]), o2 = sq(x[kOmega1 + 1]), o3 = sq(x[kOmega1 + 2]),
           o4 = sq(x[kOmega1 + 3]);
 
