@@ -144,6 +144,28 @@ TEST(Campaign, KilledMidwayResumesWithoutRedoingFinishedRuns) {
   EXPECT_EQ(read_text(dir / "out/comparison.json"), read_text(dir / "ref/comparison.json"));
 }
 
+// Resuming into a folder whose runs were made from other inputs reruns them: the scenario
+// file changed (s1's speed), so s1's runs are redone and s2's are kept.
+TEST(Campaign, ResumeRerunsRunsWhoseInputsChanged) {
+  TempDir dir;
+  write_campaign(dir, basic_variants(), {1});
+  const std::string cmd = "compare '" + (dir / "c.json") + "' --out '" + (dir / "out") + "'";
+  ASSERT_EQ(run_cavern(cmd).code, 0);
+  const std::string s1_run = dir / "out/runs/pm_a/pass/seed-1/summary.json";
+  const std::string s2_run = dir / "out/runs/pm_b/pass/seed-1/summary.json";
+  const std::string before1 = read_text(s1_run), before2 = read_text(s2_run);
+  const auto stamp2 = fs::last_write_time(s2_run);
+  Json s1 = Json::parse(read_text(dir / "s1.json"));
+  s1["planner"]["params"]["velocity_mps"] = {2, 0, 0};
+  write_text(dir / "s1.json", s1.dump());
+  CliResult r = run_cavern(cmd);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("2 already finished, 2 to run"), std::string::npos) << r.err;
+  EXPECT_NE(read_text(s1_run), before1) << "s1 was not rerun with its new speed";
+  EXPECT_EQ(read_text(s2_run), before2);
+  EXPECT_EQ(fs::last_write_time(s2_run), stamp2) << "s2 was redone";
+}
+
 TEST(Campaign, ShardsUnderGnuParallelMergeToTheUnshardedResult) {
   if (std::system("command -v parallel >/dev/null 2>&1") != 0)
     GTEST_SKIP() << "GNU parallel missing";

@@ -66,6 +66,21 @@ std::string read_all(const std::string& path) {
   return ss.str();
 }
 
+// FNV-1a of a run's inputs, as 16 hex digits plus the version and seed in clear.
+std::string fmt_key(const std::string& scenario_bytes, const std::string& patch, int seed) {
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const std::string& s) {
+    for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+    h = (h ^ 0xff) * 1099511628211ull;  // separator
+  };
+  mix(scenario_bytes);
+  mix(patch);
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%016llx seed %d cavern %s\n",
+                static_cast<unsigned long long>(h), seed, CAVERN_VERSION);
+  return buf;
+}
+
 std::string self_exe() {
   std::error_code ec;
   fs::path p = fs::read_symlink("/proc/self/exe", ec);
@@ -349,9 +364,24 @@ int run_campaign(const Campaign& c, const CompareOptions& opt) {
     patch_files[r->variant] = pf;
   }
 
+  // A finished run (or recorded failure) counts on resume only if it was made from the same
+  // inputs: the key (scenario file bytes, variant patch, seed, cavern version) is written to
+  // keys/<run>.key before the run starts and compared here. A run whose scenario or patch changed
+  // since is removed and run again, instead of silently reusing stale results.
+  fs::create_directories(out / "keys");
+  auto key_of = [&](const CampaignRun& r) {
+    return fmt_key(read_all(r.scenario_file), r.patch.dump(), r.seed);
+  };
+  auto key_path = [&](const CampaignRun& r) { return out / "keys" / (run_id(r) + ".key"); };
   auto is_done = [&](const CampaignRun& r) {
-    return fs::exists(out / r.rel_dir() / "summary.json") ||
-           fs::exists(out / "failures" / (run_id(r) + ".json"));
+    const bool have = fs::exists(out / r.rel_dir() / "summary.json") ||
+                      fs::exists(out / "failures" / (run_id(r) + ".json"));
+    if (!have) return false;
+    if (fs::exists(key_path(r)) && read_all(key_path(r).string()) == key_of(r)) return true;
+    std::error_code ec;
+    fs::remove_all(out / r.rel_dir(), ec);
+    fs::remove(out / "failures" / (run_id(r) + ".json"), ec);
+    return false;
   };
   std::vector<const CampaignRun*> pending;
   size_t done = 0, failed = 0;
@@ -382,6 +412,7 @@ int run_campaign(const Campaign& c, const CompareOptions& opt) {
       Child ch;
       ch.run = r;
       ch.log = (out / "logs" / (run_id(*r) + ".log")).string();
+      write_file_atomic(key_path(*r).string(), key_of(*r));  // before the run can finish
       ch.pid = spawn(*r, out, patch_files[r->variant], threads, ch.log);
       ch.start = std::chrono::steady_clock::now();
       if (ch.pid < 0) {
