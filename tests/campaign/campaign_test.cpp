@@ -192,7 +192,8 @@ TEST(Campaign, ShardsUnderGnuParallelMergeToTheUnshardedResult) {
 TEST(Campaign, ExpectationsGateCanFail) {
   TempDir dir;
   write_campaign(dir, basic_variants(), {1});
-  write_text(dir / "e.json", R"({"rules": [{"variant": "pass", "min_collisions": 1}],
+  write_text(dir / "e.json", R"({"rules": [{"variant": "pass", "min_collisions": 1},
+                                           {"variant": "none", "min_coverage": 0.9}],
                                  "recorded": {"pm_a/pass": {"mean_speed_mps": 5.0}},
                                  "tolerance": {"mean_speed_mps": 0.1}})");
   CliResult r = run_cavern("compare '" + (dir / "c.json") + "' --out '" + (dir / "o") +
@@ -201,6 +202,10 @@ TEST(Campaign, ExpectationsGateCanFail) {
   EXPECT_NE(r.out.find("FAIL pm_a/pass: 0 collisions, at least 1 expected"), std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("FAIL pm_a/pass: mean_speed_mps = "), std::string::npos) << r.out;
+  // No ground-truth grid, no coverage: a coverage bound cannot be met by a missing value.
+  EXPECT_NE(r.out.find("FAIL pm_a/none seed 1: coverage = null, at least 0.9 expected"),
+            std::string::npos)
+      << r.out;
   // Recording the measured values makes the speed expectation hold.
   write_text(dir / "e2.json", R"({"rules": [{"variant": "*", "max_collisions": 0}]})");
   ASSERT_EQ(run_cavern("compare '" + (dir / "c.json") + "' --out '" + (dir / "o") + "' --record '" +

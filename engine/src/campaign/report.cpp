@@ -277,6 +277,7 @@ std::vector<std::string> check_expectations(const Report& r, const std::string& 
                                                   "min_cloud_distance_m",
                                                   "min_clearance_m",
                                                   "min_barrier",
+                                                  "min_coverage",
                                                   "max_failed",
                                                   "why"};
       if (!known.count(it.key()))
@@ -298,9 +299,15 @@ std::vector<std::string> check_expectations(const Report& r, const std::string& 
       if (row.failed + row.missing > max_failed)
         out.push_back(who + ": " + std::to_string(row.failed + row.missing) +
                       " failed or missing runs");
-      for (const char* m : {"min_cloud_distance_m", "min_clearance_m", "min_barrier"}) {
-        if (!rule.contains(m)) continue;
-        const double bound = rule[m].get<double>();
+      // Per-run lower bounds: rule key -> summary.json key.
+      static const std::pair<const char*, const char*> kPerRun[] = {
+          {"min_cloud_distance_m", "min_cloud_distance_m"},
+          {"min_clearance_m", "min_clearance_m"},
+          {"min_barrier", "min_barrier"},
+          {"min_coverage", "coverage"}};
+      for (const auto& [key, m] : kPerRun) {
+        if (!rule.contains(key)) continue;
+        const double bound = rule[key].get<double>();
         for (const auto& rec : r.runs) {
           if (rec.status != "ok" || rec.run->scenario != row.scenario ||
               rec.run->variant != row.variant)
