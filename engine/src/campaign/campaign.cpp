@@ -218,7 +218,9 @@ pid_t spawn(const CampaignRun& r, const fs::path& out, const std::string& patch_
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
-    execv(exe.c_str(), argv.data());
+    // The campaign's own binary through the magic link: it still works when the file was
+    // replaced (a rebuild) while the campaign runs, and every run uses the same binary.
+    execv("/proc/self/exe", argv.data());
     std::fprintf(stderr, "cannot exec %s: %s\n", exe.c_str(), std::strerror(errno));
     _exit(127);
   }
