@@ -430,8 +430,8 @@ PushResult push(const Model& m, int axis) {
 
 TEST(Quadrotor16, IntegralActionHoldsAgainstForceSteps) {
   Model::Params pi;
-  pi.gain_v_i = 0.15;
-  pi.gain_vz_i = 1.0;
+  pi.gain_v_i = 0.3;  // the disturbed scenarios' gains
+  pi.gain_vz_i = 1.5;
   const Model pd, pid(pi);
   EXPECT_EQ(pd.info().state_dim, 16u);
   EXPECT_EQ(pid.info().state_dim, 19u);
@@ -446,31 +446,39 @@ TEST(Quadrotor16, IntegralActionHoldsAgainstForceSteps) {
   }
 }
 
+// Hover stays an equilibrium; a 2 m/s step: with small gains the integral band keeps the P
+// term in charge (settles like the PD loop); with the disturbed scenarios' gains the step
+// costs about twice the settling time (the price of holding against 1 N; documented in the
+// model header).
 TEST(Quadrotor16, IntegralActionKeepsHoverAndStepResponse) {
-  Model::Params pi;
-  pi.gain_v_i = 0.15;
-  pi.gain_vz_i = 1.0;
-  const Model m(pi);
-  std::array<double, Model::kMaxStateDim> x{}, xd{};
-  const double pos[3] = {1, 2, 3};
-  m.hover_state(pos, 0.3, x.data());
-  std::array<double, Model::kMaxInputDim> u{};
-  const double v0[4] = {0, 0, 0, 0};
-  m.controller(x.data(), v0, u.data());
-  m.dynamics(x.data(), u.data(), nullptr, xd.data());
-  for (int i = 0; i < Model::kMaxStateDim; ++i)
-    EXPECT_NEAR(xd[i], 0.0, i >= Model::kOmega1 && i < Model::kInt ? 1e-9 * x[i] : 1e-12) << i;
-  // A 2 m/s step: the integral band keeps the P term in charge, so it settles as the PD loop.
-  double settled = 0, overshoot = 0;
-  const double v2[4] = {2, 0, 0, 0};
-  for (long k = 0; k < 5000; ++k) {
-    if (k % 10 == 0) m.controller(x.data(), v2, u.data());
-    test::rk4_step(m, x, u.data(), nullptr, 0.001);
-    if (std::fabs(x[Model::kVx] - 2.0) > 0.1) settled = (k + 1) * 0.001;
-    overshoot = std::max(overshoot, x[Model::kVx] - 2.0);
+  struct Case {
+    double ki, kzi, settle_s, overshoot_mps;
+  };
+  for (const Case c : {Case{0.15, 1.0, Model::kSettlingHorizontalS, 0.1}, Case{0.3, 1.5, 2.0, 0.15}}) {
+    Model::Params pi;
+    pi.gain_v_i = c.ki;
+    pi.gain_vz_i = c.kzi;
+    const Model m(pi);
+    std::array<double, Model::kMaxStateDim> x{}, xd{};
+    const double pos[3] = {1, 2, 3};
+    m.hover_state(pos, 0.3, x.data());
+    std::array<double, Model::kMaxInputDim> u{};
+    const double v0[4] = {0, 0, 0, 0};
+    m.controller(x.data(), v0, u.data());
+    m.dynamics(x.data(), u.data(), nullptr, xd.data());
+    for (int i = 0; i < Model::kMaxStateDim; ++i)
+      EXPECT_NEAR(xd[i], 0.0, i >= Model::kOmega1 && i < Model::kInt ? 1e-9 * x[i] : 1e-12) << i;
+    double settled = 0, overshoot = 0;
+    const double v2[4] = {2, 0, 0, 0};
+    for (long k = 0; k < 5000; ++k) {
+      if (k % 10 == 0) m.controller(x.data(), v2, u.data());
+      test::rk4_step(m, x, u.data(), nullptr, 0.001);
+      if (std::fabs(x[Model::kVx] - 2.0) > 0.1) settled = (k + 1) * 0.001;
+      overshoot = std::max(overshoot, x[Model::kVx] - 2.0);
+    }
+    EXPECT_LT(settled, c.settle_s) << c.ki;
+    EXPECT_LT(overshoot, c.overshoot_mps) << c.ki;
   }
-  EXPECT_LT(settled, Model::kSettlingHorizontalS);
-  EXPECT_LT(overshoot, 0.1);
 }
 
 }  // namespace

@@ -56,7 +56,10 @@
 //    hover under a disturbance and the vehicle drifts into whatever is near; the integral
 //    removes it (PX4's velocity loop is a PID for the same reason). Anti-windup: conditional
 //    integration, e_a is fed as 0 while |i_a| >= integral_limit_m and e_a pushes it further,
-//    or while |e_a| >= integral_band_mps (large transients are the P term's job).
+//    or while |e_a| >= integral_band_mps (large transients are the P term's job). The cost:
+//    with K_vi = 0.3, K_vzi = 1.5 (the disturbed scenarios) a 2 m/s step settles in 1.9 s
+//    instead of 0.93 s, 6% overshoot; 1 N force steps move the hover by < 0.4 m instead of
+//    drifting away (tests/vehicles/quadrotor16_test.cpp).
 //
 // Parameters (JSON key, unit, default, source). All optional. The defaults describe a
 // generic F450-class quadrotor (2212 920 rpm/V motors, 10x4.5 in propellers, 3S battery);
@@ -93,10 +96,17 @@
 //  gain_psi_d          V s/rad      1.2      k_psi, Eq. (21).
 //  max_tilt_deg        deg          30       saturation of the roll/pitch set-points.
 //  gain_v_i            rad/m        0        K_vi, horizontal velocity-error integral to tilt
-//                                            (0 = off; 0.08 rejects a 1 N step, see below).
+//                                            (0 = off; the disturbed scenarios use 0.3).
 //  gain_vz_i           V/m          0        K_vzi, vertical velocity-error integral (0 = off;
-//                                            0.5 with the defaults).
-//  integral_limit_m    m            1.5      anti-windup bound on |i_a|.
+//                                            1.5 in the disturbed scenarios).
+//  integral_limit_m    m            0.3      anti-windup bound on |i_a|. Small on purpose: under
+//                                            v_des = 0 the integral acts as a pull back to
+//                                            where it started, so a large bound lets the
+//                                            tracking lag wound up in flight fly the vehicle
+//                                            backwards after it stops (seen in the small
+//                                            cave: 0.9 m/s into the wall behind with a 1.5 m
+//                                            bound). 0.3 m x K_vi 0.3 = 0.09 rad of tilt,
+//                                            ~1.06 N of force at 1.2 kg.
 //  integral_band_mps   m/s          0.5      e_a is integrated only while |e_a| < this, so a
 //                                            velocity step does not wind the integral up.
 // Gains: placed on the model linearised at hover (motor pole 17 rad/s; attitude loop
@@ -149,7 +159,7 @@ struct Quadrotor16Params {
   double max_tilt_deg = 30.0;
   double gain_v_i = 0.0;
   double gain_vz_i = 0.0;
-  double integral_limit_m = 1.5;
+  double integral_limit_m = 0.3;
   double integral_band_mps = 0.5;
 };
 
