@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The README's test command: builds cavern, runs the whole test suite (GoogleTest through
-# ctest; tests labelled "slow" are left out unless CAVERN_SLOW_TESTS=1), then the filters_ci
-# campaign, printing its comparison table and gating on ci/expectations.json.
+# ctest; tests labelled "slow" are left out unless CAVERN_SLOW_TESTS=1), then three campaign
+# gates, each printing its comparison table: filters_ci (ci/expectations.json), filters_seeds
+# (ci/expectations_seeds.json) and explore_ci (ci/expectations_explore.json).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$(date +%s)
@@ -16,3 +17,10 @@ rm -rf build/filters_ci
 ./build/bin/cavern compare scenarios/campaigns/filters_ci.json --out build/filters_ci \
   --jobs "$jobs" --no-progress --check ci/expectations.json
 echo "cavern: build, tests and the filters_ci gate took $(( $(date +%s) - start )) s"
+# Issue 4's seeds 1-20 claim (robust backup vs passthrough) and the end-to-end exploration gate.
+rm -rf build/filters_seeds build/explore_ci
+./build/bin/cavern compare scenarios/campaigns/filters_seeds.json --out build/filters_seeds \
+  --jobs "$jobs" --no-progress --check ci/expectations_seeds.json
+./build/bin/cavern compare scenarios/campaigns/explore_ci.json --out build/explore_ci \
+  --jobs "$jobs" --no-progress --check ci/expectations_explore.json
+echo "cavern: everything, with the three campaign gates, took $(( $(date +%s) - start )) s"
