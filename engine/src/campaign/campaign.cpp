@@ -371,9 +371,17 @@ int run_campaign(const Campaign& c, const CompareOptions& opt) {
   // keys/<run>.key before the run starts and compared here. A run whose scenario or patch changed
   // since is removed and run again, instead of silently reusing stale results.
   fs::create_directories(out / "keys");
-  auto key_of = [&](const CampaignRun& r) {
-    return fmt_key(read_all(r.scenario_file), r.patch.dump(), r.seed);
-  };
+  // Keys computed once per run, each scenario file read once.
+  std::map<size_t, std::string> keys;
+  {
+    std::map<std::string, std::string> bytes;
+    for (const auto* r : mine) {
+      auto [it, fresh] = bytes.try_emplace(r->scenario_file);
+      if (fresh) it->second = read_all(r->scenario_file);
+      keys[r->index] = fmt_key(it->second, r->patch.dump(), r->seed);
+    }
+  }
+  auto key_of = [&](const CampaignRun& r) -> const std::string& { return keys.at(r.index); };
   auto key_path = [&](const CampaignRun& r) { return out / "keys" / (run_id(r) + ".key"); };
   auto is_done = [&](const CampaignRun& r) {
     const bool have = fs::exists(out / r.rel_dir() / "summary.json") ||
