@@ -324,5 +324,55 @@ TEST(Replan, TriggersFireInTheThreeCases) {
   EXPECT_FALSE(path_blocked(g, s, 0, {}, clr));
 }
 
+TEST(AStar, TightPassagesOnlyWhereNeeded) {
+  // The room of PathKeepsClearance, its pillar reaching to the far wall but for a 0.4 m gap.
+  HashGrid g(0.2);
+  std::vector<GridKey> occ;
+  for (int x = -1; x <= 30; ++x)
+    for (int y = -1; y <= 20; ++y)
+      for (int z = -1; z <= 10; ++z) {
+        const bool wall = x < 0 || x >= 30 || y < 0 || y >= 20 || z < 0 || z >= 10;
+        const bool pillar = x >= 13 && x < 17 && y < 18;
+        const bool o = wall || pillar;
+        g.set({x, y, z}, o ? CellState::Occupied : CellState::Free);
+        if (o) occ.push_back({x, y, z});
+      }
+  auto min_clearance = [&](const GridKey& c) {
+    double m = 1e9;
+    for (const auto& o : occ) m = std::min(m, cell_distance(g, g.center(c), o));
+    return m;
+  };
+  AStarParams p;
+  p.clearance_m = 0.45;
+  p.start_relax_m = 0;
+  p.goal_relax_m = 0;
+  const Vec3 s = g.center({3, 3, 5}), goal = g.center({27, 3, 5});
+  {
+    AStar a(g, p);
+    EXPECT_FALSE(a.plan(s, goal).found);  // the gap is narrower than 2 x 0.45
+  }
+  p.tight_clearance_m = 0.05;
+  p.tight_cost = 3;
+  AStar a(g, p);
+  const auto r = a.plan(s, goal);
+  ASSERT_TRUE(r.found);
+  int tight = 0;
+  for (const auto& c : r.cells) {
+    const double m = min_clearance(c);
+    EXPECT_GE(m, 0.05);
+    if (m < 0.45) {
+      ++tight;
+      // only in and next to the gap (x 13..16, y 18..19), never elsewhere in the open room
+      EXPECT_GE(c.x, 10);
+      EXPECT_LE(c.x, 19);
+      EXPECT_GE(c.y, 15);
+    }
+  }
+  EXPECT_GT(tight, 0);
+  // The cost is the length plus (tight_cost - 1) x the length of the steps into tight cells,
+  // so it is at least the length: the same path is found when the gap is wide enough at once.
+  EXPECT_GT(r.length_m, 24 * 0.2);
+}
+
 }  // namespace
 }  // namespace cavern::explore

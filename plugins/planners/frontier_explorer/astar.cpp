@@ -18,23 +18,27 @@ double cell_distance(const OccupancyQuery& q, const Vec3& p, const GridKey& k) {
 }
 
 namespace {
+// Distance from the centre of cell 0 to the cube of cell (x, y, z).
+double offset_distance(const GridKey& k, double res) {
+  double s = 0;
+  for (int v : {k.x, k.y, k.z}) {
+    double d = std::max(std::abs(v) * res - 0.5 * res, 0.0);
+    s += d * d;
+  }
+  return std::sqrt(s);
+}
+
+// Cells whose cube comes closer than r to the centre of cell 0, nearest cube first: the first
+// occupied cell found is the nearest one.
 std::vector<GridKey> make_ball(double r, double res) {
   std::vector<GridKey> b;
   const int n = static_cast<int>(std::ceil(r / res + 0.5));
   for (int x = -n; x <= n; ++x)
     for (int y = -n; y <= n; ++y)
-      for (int z = -n; z <= n; ++z) {
-        // distance from the origin cell's centre to the cube of cell (x, y, z)
-        double s = 0;
-        for (int v : {x, y, z}) {
-          double d = std::max(std::abs(v) * res - 0.5 * res, 0.0);
-          s += d * d;
-        }
-        if (std::sqrt(s) < r) b.push_back({x, y, z});
-      }
-  // nearest first: an occupied cell is found sooner
-  std::sort(b.begin(), b.end(), [](const GridKey& a, const GridKey& c) {
-    return a.x * a.x + a.y * a.y + a.z * a.z < c.x * c.x + c.y * c.y + c.z * c.z;
+      for (int z = -n; z <= n; ++z)
+        if (offset_distance({x, y, z}, res) < r) b.push_back({x, y, z});
+  std::stable_sort(b.begin(), b.end(), [res](const GridKey& a, const GridKey& c) {
+    return offset_distance(a, res) < offset_distance(c, res);
   });
   return b;
 }
@@ -43,31 +47,43 @@ std::vector<GridKey> make_ball(double r, double res) {
 AStar::AStar(const OccupancyQuery& q, const AStarParams& p)
     : q_(q),
       p_(p),
+      tight_(p.tight_clearance_m > 0 && p.tight_clearance_m < p.clearance_m),
       ball_(make_ball(p.clearance_m, q.resolution())),
-      ball_relaxed_(make_ball(std::min(p.start_clearance_m, p.clearance_m), q.resolution())) {}
-
-bool AStar::clear(const GridKey& k, bool relaxed) {
-  uint8_t& c = cache_[pack(k)];
-  const uint8_t known_bit = relaxed ? 4 : 1, clear_bit = relaxed ? 8 : 2;
-  if (c & known_bit) return (c & clear_bit) != 0;
-  bool ok = true;
-  for (const auto& d : relaxed ? ball_relaxed_ : ball_)
-    if (q_.state(k + d) == CellState::Occupied) {
-      ok = false;
-      break;
-    }
-  c |= known_bit;
-  if (ok) c |= clear_bit;
-  return ok;
+      ball_relaxed_(make_ball(std::min(p.start_clearance_m, p.clearance_m), q.resolution())) {
+  p_.tight_cost = std::max(1.0, p_.tight_cost);
+  ball_dist_.reserve(ball_.size());
+  for (const auto& d : ball_) ball_dist_.push_back(offset_distance(d, q.resolution()));
 }
 
-bool AStar::traversable(const GridKey& k, const Vec3& start, const Vec3& goal) {
+int AStar::clearance_class(const GridKey& k, bool relaxed) {
+  uint8_t& c = cache_[pack(k)];
+  const int shift = relaxed ? 2 : 0;
+  if ((c >> shift) & 3) return ((c >> shift) & 3) - 1;
+  int cls = 2;
+  if (relaxed) {
+    for (const auto& d : ball_relaxed_)
+      if (q_.state(k + d) == CellState::Occupied) {
+        cls = 0;
+        break;
+      }
+  } else {
+    for (size_t i = 0; i < ball_.size(); ++i)
+      if (q_.state(k + ball_[i]) == CellState::Occupied) {
+        cls = tight_ && ball_dist_[i] >= p_.tight_clearance_m ? 1 : 0;
+        break;
+      }
+  }
+  c = static_cast<uint8_t>(c | ((cls + 1) << shift));
+  return cls;
+}
+
+int AStar::traversable(const GridKey& k, const Vec3& start, const Vec3& goal) {
   const CellState s = q_.state(k);
-  if (s == CellState::Occupied) return false;
+  if (s == CellState::Occupied) return 0;
   const Vec3 c = q_.center(k);
   const bool near_start = dist(c, start) <= p_.start_relax_m;
-  if (s == CellState::Unknown && !near_start && dist(c, goal) > p_.goal_relax_m) return false;
-  return clear(k, near_start);
+  if (s == CellState::Unknown && !near_start && dist(c, goal) > p_.goal_relax_m) return 0;
+  return clearance_class(k, near_start);
 }
 
 AStarResult AStar::plan(const Vec3& start, const Vec3& goal) {
@@ -98,7 +114,7 @@ AStarResult AStar::plan(const Vec3& start, const Vec3& goal) {
         for (int z = -n; z <= n && !any; ++z) {
           const GridKey k = kg + GridKey{x, y, z};
           if ((k == kg || dist(q_.center(k), goal) <= p_.goal_tolerance_m) &&
-              (k == ks || traversable(k, start, goal)))
+              (k == ks || traversable(k, start, goal) != 0))
             any = true;
         }
     if (!any) {
@@ -128,7 +144,10 @@ AStarResult AStar::plan(const Vec3& start, const Vec3& goal) {
       found = pk;
       break;
     }
-    if (++res.expansions > p_.max_expansions) break;
+    if (++res.expansions > p_.max_expansions) {
+      res.exhausted = true;
+      break;
+    }
     const double g = cur.g;
     for (size_t i = 0; i < nb.size(); ++i) {
       const GridKey n = k + nb[i];
@@ -136,9 +155,12 @@ AStarResult AStar::plan(const Vec3& start, const Vec3& goal) {
       auto it = rec.find(pn);
       const double ng = g + step[i];
       if (it != rec.end() && (it->second.closed || it->second.g <= ng)) continue;
-      if (!traversable(n, start, goal)) continue;
-      rec[pn] = {static_cast<float>(ng), pk, false};
-      open.push({ng + h(n), pn});
+      const int cls = traversable(n, start, goal);
+      if (cls == 0) continue;
+      const double cost = cls == 2 ? ng : g + p_.tight_cost * step[i];
+      if (cls == 1 && it != rec.end() && it->second.g <= cost) continue;
+      rec[pn] = {static_cast<float>(cost), pk, false};
+      open.push({cost + h(n), pn});
     }
   }
   if (!ok) return res;

@@ -5,8 +5,13 @@
 // start_relax_m of the start (the LIDAR cannot see the cells around the vehicle) and within
 // goal_relax_m of the goal (a frontier borders unknown space), where unknown cells are
 // allowed. Within start_relax_m the clearance is relaxed to start_clearance_m so that a
-// vehicle pushed close to a wall can still leave. The heuristic (distance to the goal minus
-// goal_tolerance_m) is admissible, so the path returned is a shortest one.
+// vehicle pushed close to a wall can still leave. With 0 < tight_clearance_m < clearance_m,
+// cells whose nearest occupied cube lies in [tight_clearance_m, clearance_m) are traversable
+// too, each step into one costing tight_cost times its length: the path keeps the full
+// clearance where it can and squeezes through narrower passages only where it must (a map
+// whose walls are a cell thicker than the true ones would otherwise cut a cave into pieces).
+// Costs are never below the step length, so the heuristic (distance to the goal minus
+// goal_tolerance_m) is admissible and the path returned is a cheapest one.
 #ifndef CAVERN_PLUGINS_FRONTIER_EXPLORER_ASTAR_HPP
 #define CAVERN_PLUGINS_FRONTIER_EXPLORER_ASTAR_HPP
 
@@ -24,6 +29,8 @@ struct AStarParams {
   double goal_relax_m = 0.6;
   double goal_tolerance_m = 0.0;  // reached when a cell centre is this close to the goal
   size_t max_expansions = 200000;
+  double tight_clearance_m = 0.0;  // > 0 and < clearance_m: narrower cells allowed, at a cost
+  double tight_cost = 3.0;         // step cost factor (>= 1) into such a cell
 };
 
 struct AStarResult {
@@ -33,22 +40,29 @@ struct AStarResult {
   double length_m = 0;
   size_t expansions = 0;
   bool goal_infeasible = false;  // no traversable cell near the goal (rejected without search)
+  bool exhausted = false;        // gave up after max_expansions (the goal may be reachable)
 };
 
 class AStar {
  public:
   AStar(const OccupancyQuery& q, const AStarParams& p);
   AStarResult plan(const Vec3& start, const Vec3& goal);
-  // No occupied cube within r of the centre of k (r = clearance_m or start_clearance_m).
-  bool clear(const GridKey& k, bool relaxed = false);
+  // Clearance class of k from its nearest occupied cube at distance d:
+  // 2 if d >= clearance_m (or start_clearance_m when relaxed), 1 if only d >= tight_clearance_m
+  // (never when relaxed), 0 otherwise.
+  int clearance_class(const GridKey& k, bool relaxed = false);
+  bool clear(const GridKey& k, bool relaxed = false) { return clearance_class(k, relaxed) == 2; }
 
  private:
-  bool traversable(const GridKey& k, const Vec3& start, const Vec3& goal);
+  // 0 = blocked, 1 = tight, 2 = clear
+  int traversable(const GridKey& k, const Vec3& start, const Vec3& goal);
   const OccupancyQuery& q_;
   AStarParams p_;
+  bool tight_;
   std::vector<GridKey> ball_, ball_relaxed_;
+  std::vector<double> ball_dist_;  // cube distance of each ball_ cell (ascending)
   std::unordered_map<uint64_t, uint8_t, PackedHash>
-      cache_;  // bit0 known, bit1 clear; bit2/3 relaxed
+      cache_;  // bits 0-1: class + 1 (0 = not computed); bits 2-3: relaxed class + 1
 };
 
 // Distance from a point to the cube of cell k.

@@ -80,6 +80,9 @@ bool Explorer::replan(double t, const Vec3& pos) {
   std::sort(ranked.begin(), ranked.end());
   AStarParams ap;
   ap.clearance_m = p_.collision_radius_m + p_.clearance_margin_m;
+  if (p_.tight_clearance_margin_m > 0)
+    ap.tight_clearance_m = p_.collision_radius_m + p_.tight_clearance_margin_m;
+  ap.tight_cost = p_.tight_cost;
   ap.start_clearance_m = p_.collision_radius_m + 0.25 * p_.clearance_margin_m;
   ap.start_relax_m = 1.0;
   ap.goal_tolerance_m = 0.6;
@@ -88,6 +91,7 @@ bool Explorer::replan(double t, const Vec3& pos) {
   AStar astar(*map_, ap);
   bool ok = false, trapped = false;
   int tries = 0;
+  size_t failed = 0;
   for (const auto& [neg, i] : ranked) {
     if (tries++ >= p_.max_targets_per_replan) break;
     const Vec3 goal = map_->center(cl[i].target);
@@ -101,7 +105,11 @@ bool Explorer::replan(double t, const Vec3& pos) {
         trapped = true;
         break;
       }
+      ++blacklist_why_[r.goal_infeasible ? kGoalInfeasible
+                       : r.exhausted     ? kExhausted
+                                         : kNoPath];
       blacklist_.push_back(goal);
+      ++failed;
       continue;
     }
     path_ = r.path;
@@ -122,8 +130,13 @@ bool Explorer::replan(double t, const Vec3& pos) {
   } else {
     path_.clear();
     tracker_.reset({});
-    if (!trapped && scans_ >= static_cast<size_t>(p_.min_scans_before_done) &&
-        ++failures_ >= p_.done_after_failures)
+    // Done only when every cluster has been tried and given up: clusters left untried (more
+    // than max_targets_per_replan failed) are tried at the next retry.
+    const bool none_left = !trapped && failed == ranked.size();
+    if (!none_left)
+      failures_ = 0;
+    else if (scans_ >= static_cast<size_t>(p_.min_scans_before_done) &&
+             ++failures_ >= p_.done_after_failures)
       done_ = true;
   }
   const double dt = thread_cpu_s() - c0;
@@ -144,7 +157,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     std::vector<GridKey> changed = map_->take_changed(&occ);
     frontiers_.update(*map_, changed);
     if (has_path_ && path_blocked(*map_, tracker_.samples(), tracker_.closest_index(), occ,
-                                  p_.collision_radius_m + 0.5 * p_.clearance_margin_m))
+                                  p_.collision_radius_m + 0.5 * path_margin()))
       blocked_ = true;
     const double c1 = thread_cpu_s();
     frontier_cpu_s_ += c1 - c0;
@@ -164,8 +177,10 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     why = replan_reason(true, t, path_t0_, tracker_.remaining_m(), blocked_, p_);
   }
   if (why != ReplanReason::None) {
-    if (why == ReplanReason::NearEnd && frontiers_.contains(map_->key(target_)))
+    if (why == ReplanReason::NearEnd && frontiers_.contains(map_->key(target_))) {
       blacklist_.push_back(target_);  // got there and it is still a frontier: give it up
+      ++blacklist_why_[kUnresolved];
+    }
     ++reason_count_[static_cast<int>(why)];
     blocked_ = false;
     has_path_ = replan(t, pos);
@@ -215,6 +230,11 @@ std::string Explorer::diagnostics_json() const {
          {"clusters", clusters},
          {"frontiers", frontiers_.size()},
          {"blacklisted", blacklist_.size()},
+         {"blacklist_reasons",
+          {{"goal_infeasible", blacklist_why_[kGoalInfeasible]},
+           {"no_path", blacklist_why_[kNoPath]},
+           {"exhausted", blacklist_why_[kExhausted]},
+           {"unresolved", blacklist_why_[kUnresolved]}}},
          {"replans", replans_},
          {"replan_reasons", reasons},
          {"map",

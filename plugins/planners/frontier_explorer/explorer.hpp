@@ -12,13 +12,15 @@
 //             remaining spline (half the margin so the spline's corner cutting does not count).
 // A target that is unreachable, or still a frontier when the vehicle got there, is
 // blacklisted (frontiers within blacklist_radius_m of it are ignored). done = 1 once
-// min_scans_before_done scans are in and a replan finds no reachable frontier cluster
-// done_after_failures times in a row (replans without a path are retried every retry_s).
+// min_scans_before_done scans are in and done_after_failures replans in a row find no
+// cluster left to try (every cluster given up); a replan whose max_targets_per_replan
+// attempts all fail while untried clusters remain is retried every retry_s with the next ones.
 #ifndef CAVERN_PLUGINS_FRONTIER_EXPLORER_EXPLORER_HPP
 #define CAVERN_PLUGINS_FRONTIER_EXPLORER_EXPLORER_HPP
 
 #include <cavern/plugin_abi.h>
 
+#include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
@@ -34,6 +36,8 @@ struct ExplorerParams {
   MapParams map;
   double collision_radius_m = 0.25;
   double clearance_margin_m = 0.2;
+  double tight_clearance_margin_m = 0.0;  // 0 = off; else < clearance_margin_m (astar.hpp)
+  double tight_cost = 3.0;
   double carrot_distance_m = 2.0;
   double carrot_max_chord_m = 0.15;  // carrot pulled back so the line to it hugs the spline
   double max_speed_mps = 5.0;
@@ -99,6 +103,11 @@ class Explorer {
  private:
   bool replan(double t, const Vec3& pos);
   bool blacklisted(const Vec3& p) const;
+  // the least margin a path may keep: the tight one when it is on
+  double path_margin() const {
+    return p_.tight_clearance_margin_m > 0 ? std::min(p_.tight_clearance_margin_m, p_.clearance_margin_m)
+                                           : p_.clearance_margin_m;
+  }
   ExplorerParams p_;
   std::unique_ptr<OctoMapper> map_;
   Frontiers frontiers_;
@@ -114,6 +123,10 @@ class Explorer {
   double map_cpu_s_ = 0, map_cpu_max_s_ = 0, plan_cpu_s_ = 0, plan_cpu_max_s_ = 0;
   double frontier_cpu_s_ = 0;
   size_t rays_ = 0, points_ = 0, astar_calls_ = 0, astar_expansions_ = 0;
+  // why targets were given up: no traversable cell near it, A* found none, A* ran out of
+  // expansions, reached and still a frontier
+  enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved };
+  size_t blacklist_why_[4] = {0, 0, 0, 0};
 };
 
 }  // namespace cavern::explore

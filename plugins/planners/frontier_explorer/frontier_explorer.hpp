@@ -23,6 +23,10 @@
 //   insert_policy                "full" | "dedup" | "early", default "dedup" (octo_map.hpp)
 //   prob_hit, prob_miss          OctoMap sensor model, default 0.7 / 0.4
 //   clearance_margin_m    [m]    >= 0, default 0.2: path clearance beyond the collision radius
+//   tight_clearance_margin_m [m] >= 0, default 0 (off): when > 0 (and < clearance_margin_m),
+//                                A* may also pass cells with only this margin, each step into
+//                                one costing tight_cost times its length (astar.hpp)
+//   tight_cost                   >= 1, default 3
 //   carrot_distance_m     [m]    > 0, default 2
 //   carrot_max_chord_m    [m]    >= 0, default 0.15: the carrot is pulled back along the spline
 //                                until the straight line to it stays this close to the spline
@@ -52,7 +56,8 @@
 // diagnostics() (stored once at the end of a run):
 //   {"done", "path": [[x,y,z]...] (<= ~100), "spline": [...] (<= ~100), "carrot", "target",
 //    "clusters": [{"c": [x,y,z], "n": cells}] (the 20 best of the last replan), "frontiers",
-//    "blacklisted", "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry"},
+//    "blacklisted", "blacklist_reasons": {"goal_infeasible","no_path","exhausted","unresolved"},
+//    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry"},
 //    "map": {"resolution_m","nodes","memory_bytes"},
 //    "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","frontier_cpu_s",
 //                "ms_per_scan","max_ms_per_scan"},      <- cpu_s is the engine's cpu_s.mapping
@@ -79,6 +84,8 @@ class FrontierExplorer {
     double prob_hit = 0.7;
     double prob_miss = 0.4;
     double clearance_margin_m = 0.2;
+    double tight_clearance_margin_m = 0.0;
+    double tight_cost = 3.0;
     double carrot_distance_m = 2.0;
     double carrot_max_chord_m = 0.15;
     double max_speed_mps = 5.0;

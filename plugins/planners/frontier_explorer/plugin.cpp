@@ -21,6 +21,10 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
       number("prob_miss", &P::prob_miss, "", "OctoMap miss probability", Range{0, 0.5, true, true}),
       number("clearance_margin_m", &P::clearance_margin_m, "m",
              "path clearance beyond the collision radius", non_negative()),
+      number("tight_clearance_margin_m", &P::tight_clearance_margin_m, "m",
+             "narrower passages allowed at a cost with this margin (0 = off)", non_negative()),
+      number("tight_cost", &P::tight_cost, "", "A* step cost factor in such passages",
+             Range{1, 1000, false, false}),
       number("carrot_distance_m", &P::carrot_distance_m, "m", "carrot ahead of the closest point",
              positive()),
       number("carrot_max_chord_m", &P::carrot_max_chord_m, "m",
@@ -73,6 +77,8 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.map.prob_miss = p.prob_miss;
   e.collision_radius_m = collision_radius_m;
   e.clearance_margin_m = p.clearance_margin_m;
+  e.tight_clearance_margin_m = p.tight_clearance_margin_m;
+  e.tight_cost = p.tight_cost;
   e.carrot_distance_m = p.carrot_distance_m;
   e.carrot_max_chord_m = p.carrot_max_chord_m;
   e.max_speed_mps = p.max_speed_mps;
