@@ -1,6 +1,8 @@
 // The handshake through the real dlopen path, with deliberately broken fixture libraries.
 #include <gtest/gtest.h>
 
+#include <cavern/sdk.hpp>
+
 #include "core/errors.hpp"
 #include "core/plugins.hpp"
 #include "test_util.hpp"
@@ -34,6 +36,7 @@ INSTANTIATE_TEST_SUITE_P(Fixtures, RejectTest,
                                            Rejection{"bad_kind", "unknown plugin kind 9"},
                                            Rejection{"no_name", "descriptor has no name"},
                                            Rejection{"bad_vtable", "filter vtable size"},
+                                           Rejection{"bad_vehicle_size", "vehicle vtable size"},
                                            Rejection{"null_descriptor", "returned no descriptor"},
                                            Rejection{"no_entry",
                                                      "no entry symbol 'cavern_plugin_entry'"},
@@ -47,6 +50,34 @@ TEST(PluginLoader, AcceptsAWellFormedLibrary) {
   ASSERT_TRUE(lib.has_value()) << why;
   EXPECT_EQ(lib->name(), "good_raw");
   EXPECT_EQ(lib->kind(), CAVERN_KIND_FILTER);
+}
+
+// A vehicle built before dynamics_interval_component was appended to the vtable: accepted,
+// and the SDK's VehicleRef treats the member as absent (it does not read past vtable_size)
+// and falls back to the whole interval f.
+TEST(PluginLoader, AcceptsAnOlderVehicleVtableWithoutTheAppendedMembers) {
+  std::string why;
+  auto lib = open_plugin(fixture("old_vehicle"), &why);
+  ASSERT_TRUE(lib.has_value()) << why;
+  EXPECT_EQ(lib->kind(), CAVERN_KIND_VEHICLE);
+  PluginRegistry reg({CAVERN_FIXTURE_DIR});
+  PluginInstance inst =
+      reg.create(CAVERN_KIND_VEHICLE, "old_vehicle", Json::object(), nullptr, "s.json", "/vehicle");
+  const auto* vt = inst.vtable<cavern_vehicle_vtable>();
+  EXPECT_EQ(vt->vtable_size, CAVERN_VEHICLE_VTABLE_SIZE_1_0);
+  EXPECT_FALSE(CAVERN_VTABLE_HAS(vt, cavern_vehicle_vtable, dynamics_interval_component));
+  VehicleRef v(cavern_vehicle_ref{inst.self(), vt});
+  EXPECT_FALSE(v.has_dynamics_interval_component());
+  cavern_interval x[6] = {{0, 1}, {2, 3}, {4, 5}, {-1, 1}, {-2, 2}, {-3, 3}}, d[3] = {};
+  const double u[4] = {0.5, 0.25, 0.125, 0};
+  cavern_interval c{};
+  v.dynamics_interval_component(1, x, u, d, &c);  // = x[4]
+  EXPECT_EQ(c.lo, -2);
+  EXPECT_EQ(c.hi, 2);
+  v.dynamics_interval_component(5, x, u, d, &c);  // = u[2]
+  EXPECT_EQ(c.lo, 0.125);
+  EXPECT_EQ(c.hi, 0.125);
+  EXPECT_THROW(v.dynamics_interval_component(6, x, u, d, &c), PluginCallError);
 }
 
 TEST(PluginLoader, HandleOutlivesTheRegistry) {

@@ -9,7 +9,10 @@
  * a pointer to a static cavern_descriptor. Before touching anything else the host checks,
  * in this order: abi_version == CAVERN_ABI_VERSION, descriptor_size == sizeof(cavern_descriptor),
  * kind is one of cavern_kind, name and version are non-empty, and the kind's vtable is
- * present with vtable_size equal to the host's sizeof of that vtable.
+ * present with vtable_size equal to the host's sizeof of that vtable, or, for a vtable that
+ * has grown by optional members appended at its end, to one of its earlier sizes (the
+ * vehicle vtable: CAVERN_VEHICLE_VTABLE_SIZE_1_0). A member beyond the plugin's vtable_size
+ * is absent: read appended members only through CAVERN_VTABLE_HAS (the SDK's VehicleRef does).
  *
  * Conventions for every function pointer below:
  *  - return 0 on success, non-zero on failure; after a failure the host calls
@@ -102,7 +105,27 @@ typedef struct cavern_vehicle_vtable {
   /* Clamp/normalise a state after an integration step (e.g. wrap yaw); optional. */
   int (*normalize)(void* self, double* x);
   const char* (*last_error)(void* self);
+  /* ---- appended members: optional, present only when vtable_size covers them ---- */
+  /* The i-th component (0 <= i < state_dim) of the same interval f as dynamics_interval, on
+   * the same box and under the same upward rounding: *xdot_i must ENCLOSE {f_i(x, u, d) : x in
+   * the box, d in the force box}. Meant to be identical to component i of dynamics_interval
+   * (callers may rely on that for reproducibility), and cheaper when f_i depends on few
+   * components (e.g. a rotor speed); a plugin may compute the whole f and return component i.
+   * Optional (NULL = not provided; callers then evaluate dynamics_interval). */
+  int (*dynamics_interval_component)(void* self, uint32_t i, const cavern_interval* x,
+                                     const double* u, const cavern_interval* d,
+                                     cavern_interval* xdot_i);
 } cavern_vehicle_vtable;
+
+/* The vehicle vtable's size before dynamics_interval_component was appended; the host accepts
+ * it (and sizeof(cavern_vehicle_vtable)). */
+#define CAVERN_VEHICLE_VTABLE_SIZE_1_0 offsetof(cavern_vehicle_vtable, dynamics_interval_component)
+
+/* Nonzero when the vtable pointed to by vt (of struct type TYPE) is large enough to hold
+ * MEMBER and MEMBER is not NULL. */
+#define CAVERN_VTABLE_HAS(vt, TYPE, MEMBER)                                    \
+  ((vt)->vtable_size >= offsetof(TYPE, MEMBER) + sizeof(((TYPE*)0)->MEMBER) && \
+   (vt)->MEMBER != NULL)
 
 /* ---------------------------------------------------------------- backup */
 

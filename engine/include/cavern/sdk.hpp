@@ -20,6 +20,11 @@
 //            cavern_kinematics kinematics(const double* x) const;
 //            cavern_kinematics_interval kinematics_interval(const cavern::IntervalRaw* x) const;
 //            optional: void normalize(double* x) const;
+//                      cavern::IntervalRaw dynamics_interval_component(size_t i,
+//                          const cavern::IntervalRaw* x, const double* u,
+//                          const cavern::IntervalRaw* d) const;
+//                      (component i of dynamics_interval, computed alone; must enclose it
+//                      and should equal it bit for bit. Without it the vtable slot is NULL.)
 //   backup:  void velocity(const cavern_kinematics& k, double* v_b) const;
 //            double backup_set(const cavern_kinematics& k) const;
 //            double backup_set_lower(const cavern_kinematics_interval& k) const;
@@ -35,6 +40,7 @@
 #define CAVERN_SDK_HPP
 
 #include <cmath>
+#include <concepts>
 #include <cstring>
 #include <memory>
 #include <stdexcept>
@@ -60,6 +66,9 @@ class VehicleRef {
   explicit VehicleRef(cavern_vehicle_ref r) : r_(r) {
     if (!r_.vt || !r_.self) throw PluginCallError("vehicle reference is empty");
     check(r_.vt->info(r_.self, &info_), "info");
+    // An appended member: absent if the plugin's vtable predates it.
+    if (CAVERN_VTABLE_HAS(r_.vt, cavern_vehicle_vtable, dynamics_interval_component))
+      component_ = r_.vt->dynamics_interval_component;
   }
   const cavern_vehicle_info& info() const { return info_; }
   size_t n() const { return info_.state_dim; }
@@ -70,6 +79,24 @@ class VehicleRef {
   void dynamics_interval(const cavern_interval* x, const double* u, const cavern_interval* d,
                          cavern_interval* xdot) const {
     check(r_.vt->dynamics_interval(r_.self, x, u, d, xdot), "dynamics_interval");
+  }
+  // True when the vehicle provides dynamics_interval_component itself.
+  bool has_dynamics_interval_component() const { return component_ != nullptr; }
+  // Component i of dynamics_interval over the box: the vehicle's own hook when it has one,
+  // otherwise the whole interval f, of which component i is returned. Same rounding contract.
+  void dynamics_interval_component(size_t i, const cavern_interval* x, const double* u,
+                                   const cavern_interval* d, cavern_interval* xdot_i) const {
+    if (i >= n())
+      throw PluginCallError("vehicle dynamics_interval_component: no component " +
+                            std::to_string(i) + " in " + std::to_string(n()));
+    if (component_) {
+      check(component_(r_.self, static_cast<uint32_t>(i), x, u, d, xdot_i),
+            "dynamics_interval_component");
+      return;
+    }
+    cavern_interval all[CAVERN_MAX_STATE];
+    dynamics_interval(x, u, d, all);
+    *xdot_i = all[i];
   }
   void controller(const double* x, const double* v_des, double* u) const {
     check(r_.vt->controller(r_.self, x, v_des, u), "controller");
@@ -101,6 +128,7 @@ class VehicleRef {
   }
   cavern_vehicle_ref r_{};
   cavern_vehicle_info info_{};
+  decltype(cavern_vehicle_vtable::dynamics_interval_component) component_ = nullptr;
 };
 
 class BackupRef {
@@ -199,6 +227,29 @@ struct Vtable;
 
 template <class C>
 struct Vtable<CAVERN_KIND_VEHICLE, C> {
+  using ComponentFn = decltype(cavern_vehicle_vtable::dynamics_interval_component);
+  // The optional component hook: NULL unless C has dynamics_interval_component.
+  static ComponentFn component() {
+    if constexpr (requires(const C& c, size_t i, const IntervalRaw* x, const double* u) {
+                    { c.dynamics_interval_component(i, x, u, x) } -> std::same_as<IntervalRaw>;
+                  }) {
+      return [](void* s, uint32_t i, const cavern_interval* x, const double* u,
+                const cavern_interval* d, cavern_interval* xdot_i) {
+        return guarded<C>(s, [&](C& c) {
+          const size_t n = c.info().state_dim;
+          if (i >= n)
+            throw std::out_of_range("dynamics_interval_component: no component " +
+                                    std::to_string(i) + " in " + std::to_string(n));
+          IntervalRaw xi[CAVERN_MAX_STATE], di[3];
+          for (size_t j = 0; j < n; ++j) xi[j] = from_abi(x[j]);
+          for (size_t j = 0; j < 3; ++j) di[j] = from_abi(d[j]);
+          *xdot_i = to_abi(c.dynamics_interval_component(i, xi, u, di));
+        });
+      };
+    } else {
+      return nullptr;
+    }
+  }
   static const cavern_vehicle_vtable* get() {
     static const cavern_vehicle_vtable vt = {
         sizeof(cavern_vehicle_vtable),
@@ -241,7 +292,8 @@ struct Vtable<CAVERN_KIND_VEHICLE, C> {
             if constexpr (requires { c.normalize(x); }) c.normalize(x);
           });
         },
-        &last_error<C>};
+        &last_error<C>,
+        component()};
     return &vt;
   }
 };

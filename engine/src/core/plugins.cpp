@@ -35,6 +35,8 @@ std::optional<uint32_t> kind_from_name(const std::string& name) {
 namespace {
 
 // The size each kind's vtable must have, and whether its required hooks are present.
+// The vehicle vtable grew by appended optional members: its earlier size is accepted too,
+// and the members beyond a plugin's vtable_size are absent (readers use CAVERN_VTABLE_HAS).
 bool check_vtable(const cavern_descriptor* d, std::string* why) {
   if (!d->vtable) {
     *why = "descriptor has no vtable";
@@ -42,10 +44,14 @@ bool check_vtable(const cavern_descriptor* d, std::string* why) {
   }
   uint32_t got = *static_cast<const uint32_t*>(d->vtable);
   size_t want = 0;
+  size_t older = 0;  // an accepted earlier size, 0 if none
   bool hooks = false;
   switch (d->kind) {
     case CAVERN_KIND_VEHICLE: {
       want = sizeof(cavern_vehicle_vtable);
+      older = CAVERN_VEHICLE_VTABLE_SIZE_1_0;
+      if (got == older) want = older;
+      // Only members below CAVERN_VEHICLE_VTABLE_SIZE_1_0 are read here.
       auto* v = static_cast<const cavern_vehicle_vtable*>(d->vtable);
       hooks = got == want && v->info && v->dynamics && v->dynamics_interval && v->controller &&
               v->hover_state && v->kinematics && v->kinematics_interval && v->last_error;
@@ -72,7 +78,7 @@ bool check_vtable(const cavern_descriptor* d, std::string* why) {
   }
   if (got != want) {
     *why = std::string(kind_name(d->kind)) + " vtable size " + std::to_string(got) + ", expected " +
-           std::to_string(want);
+           std::to_string(want) + (older ? " or " + std::to_string(older) : std::string());
     return false;
   }
   if (!hooks) {

@@ -38,6 +38,20 @@ struct Evaluator {
     }
     return true;
   }
+  // Component i of f over a box (the vehicle's component hook if it has one, else the whole
+  // f); false if it is not finite.
+  bool component(const I* x, const double* u, size_t i, I& out) {
+    cavern_interval xa[CAVERN_MAX_STATE], fa;
+    for (size_t j = 0; j < n; ++j) xa[j] = to_abi(x[j]);
+    veh.dynamics_interval_component(i, xa, u, d, &fa);
+    if (veh.has_dynamics_interval_component())
+      ++component_evals;
+    else
+      ++evals;
+    out = from_abi(fa);
+    return finite(out) && fa.lo <= fa.hi;
+  }
+  int component_evals = 0;
 };
 
 }  // namespace
@@ -69,7 +83,7 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
   const I h2_01 = I(0.0, half_h2.upper());
 
   I X[CAVERN_MAX_STATE], B[CAVERN_MAX_STATE], E[CAVERN_MAX_STATE], F[CAVERN_MAX_STATE],
-      G[CAVERN_MAX_STATE], S[CAVERN_MAX_STATE], FS[CAVERN_MAX_STATE], Xn[CAVERN_MAX_STATE];
+      G[CAVERN_MAX_STATE], S[CAVERN_MAX_STATE], Xn[CAVERN_MAX_STATE];
   for (size_t i = 0; i < n; ++i) {
     const double w = i < cfg.halfwidth.size() ? cfg.halfwidth[i] : 0.0;
     X[i] = I(x_hat[i]) + I(-w, w);
@@ -90,6 +104,7 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
       if (!have_guess) {
         if (!f(X, u, G)) {
           out.dynamics_evals = f.evals;
+          out.component_evals = f.component_evals;
           return;
         }
         have_guess = true;
@@ -122,6 +137,7 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
       }
       if (!verified || !f(E, u, F)) {
         out.dynamics_evals = f.evals;
+        out.component_evals = f.component_evals;
         return;
       }
       // E is an enclosure of the step; tighten with F = f(E).
@@ -140,16 +156,17 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
         seg[a] = seg_a.lower();
         seg[3 + a] = seg_a.upper();
       }
-      // 4. Face bounds for self-dependent components.
+      // 4. Face bounds for self-dependent components (only f_i of each face box is needed).
       for (size_t i = 0; i < n; ++i) {
         if (!faces[i]) continue;
         for (size_t j = 0; j < n; ++j) S[j] = E[j];
+        I fs;
         S[i] = meet(I(X[i].lower()) + h01 * F[i], E[i]);
-        if (!f(S, u, FS)) continue;
-        const double lo = (I(X[i].lower()) + h * FS[i]).lower();
+        if (!f.component(S, u, i, fs)) continue;
+        const double lo = (I(X[i].lower()) + h * fs).lower();
         S[i] = meet(I(X[i].upper()) + h01 * F[i], E[i]);
-        if (!f(S, u, FS)) continue;
-        const double hi = (I(X[i].upper()) + h * FS[i]).upper();
+        if (!f.component(S, u, i, fs)) continue;
+        const double hi = (I(X[i].upper()) + h * fs).upper();
         if (lo <= hi) Xn[i] = meet(Xn[i], I(lo, hi));
       }
       for (size_t i = 0; i < n; ++i) {
@@ -174,6 +191,7 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
   out.h_b_provided = !(hb == -INFINITY);
   out.h_b_lower = hb;
   out.dynamics_evals = f.evals;
+  out.component_evals = f.component_evals;
   out.ok = true;
 }
 

@@ -35,7 +35,13 @@
 //     bound of x_i on the step: whenever x_i(t) <= l(t), x_i(t) lies in the slab (it is >=
 //     X_k,i.lo + h min(0, F_i.lo) by 1.), so x_i'(t) >= a = l'(t), and x_i - l, >= 0 at t_k,
 //     can never become negative. Same for the upper bound with the upper face. Two
-//     evaluations of f per such component and step; the result is intersected with 2.
+//     evaluations of f_i per such component and step; the result is intersected with 2.
+//     Only f_i is needed, so these use the vehicle's dynamics_interval_component when it
+//     has one (any enclosure of f_i over S is sound; quadrotor16's equals component i of
+//     dynamics_interval bit for bit, so the boxes are the same as with the whole f, only
+//     cheaper), else component i of dynamics_interval. A face is skipped when its f_i is
+//     not finite (with the whole f it was skipped when any component was; the same on an
+//     inclusion-isotone f, since S is inside E and f(E) was finite).
 // Every bound is computed with cavern::IntervalRaw (outward rounding) under ONE
 // cavern::RoundingGuard held for the whole flow; this file is compiled with -frounding-math.
 // The vehicle's dynamics_interval must be an inclusion-isotone interval extension of its f
@@ -82,7 +88,8 @@ struct IntervalFlow {
   std::vector<cavern_interval> final_box;  // n intervals at t_steps
   double h_b_lower = -INFINITY;            // lower bound of h_b over the final box
   bool h_b_provided = false;               // false if the backup has no interval h_b
-  int dynamics_evals = 0;
+  int dynamics_evals = 0;                  // whole-f evaluations (dynamics_interval)
+  int component_evals = 0;                 // dynamics_interval_component calls (face bounds)
 };
 
 // Encloses the flow around `nominal` (which must start at x_hat). Holds one RoundingGuard.

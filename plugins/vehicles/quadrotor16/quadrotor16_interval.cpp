@@ -13,4 +13,18 @@ void Quadrotor16Model::dynamics_interval(const IntervalRaw* x, const double* u,
   f<IntervalRaw>(x, u, d, xdot);
 }
 
+IntervalRaw Quadrotor16Model::dynamics_interval_component(size_t i, const IntervalRaw* x,
+                                                          const double* u,
+                                                          const IntervalRaw* d) const {
+  const size_t n = static_cast<size_t>(state_dim());
+  // The same expressions as f<IntervalRaw> for these components.
+  if (i < 3) return x[kVx + i];
+  if (i >= kOmega1 && i < kOmega1 + 4) return rotor_rate(x[i], sq(x[i]), u[i - kOmega1]);
+  if (has_integral() && i >= static_cast<size_t>(kInt) && i < n)
+    return IntervalRaw(u[kErr + (i - kInt)]);
+  IntervalRaw all[kMaxStateDim];
+  f<IntervalRaw>(x, u, d, all);
+  return all[i];
+}
+
 }  // namespace cavern::plugins

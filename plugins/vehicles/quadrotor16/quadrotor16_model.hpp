@@ -284,6 +284,12 @@ class Quadrotor16Model {
   // Interval f over a box; requires an active cavern::RoundingGuard.
   void dynamics_interval(const IntervalRaw* x, const double* u, const IntervalRaw* d,
                          IntervalRaw* xdot) const;
+  // Component i of dynamics_interval over the same box, bit-identical to it. Computed alone
+  // (same operations as in f) for the components that do not need the rest of f: positions,
+  // rotor speeds (16), which the interval flow's face bounds evaluate, and the integral
+  // states; the others evaluate the whole f. Requires an active cavern::RoundingGuard.
+  IntervalRaw dynamics_interval_component(size_t i, const IntervalRaw* x, const double* u,
+                                          const IntervalRaw* d) const;
 
   // Rotor speed whose steady-state thrust, summed over four rotors, balances gravity over
   // c = cos(phi) cos(theta).
@@ -405,6 +411,15 @@ class Quadrotor16Model {
   }
 
  private:
+  // (16) for one rotor: Omega_i' from its speed, its square and its voltage. Shared by f and
+  // dynamics_interval_component so that both give the same bits.
+  template <class S>
+  S rotor_rate(const S& omega, const S& omega_sq, double voltage) const {
+    // Dividing by Kv and R one at a time so that no rounded product enters the interval.
+    const S current = (S(voltage) - omega / p_.kv_radps_per_v) / p_.resistance_ohm;
+    return (current / p_.kv_radps_per_v - S(p_.kt) * omega_sq) / p_.rotor_inertia_kgm2;
+  }
+
   Params p_{};
 };
 
@@ -416,10 +431,11 @@ void Quadrotor16Model::f(const S* x, const double* u, const S* d, S* xdot) const
   const Params& p = p_;
   S sr, cr, sp, cp, sy, cy;
   if constexpr (std::is_same_v<S, IntervalRaw>) {
-    // The interval flow evaluates f on boxes that often differ only in the rotor speeds (its
-    // face bounds), and the six interval sin/cos are most of an evaluation's cost (glibc's
-    // cos also switches the rounding mode back and forth); reuse them when the three angle
-    // intervals are bit-identical to the previous evaluation on this thread.
+    // Callers evaluate f on boxes that often differ only in the rotor speeds (the interval
+    // flow's face bounds when they go through the whole f, i.e. without
+    // dynamics_interval_component), and the six interval sin/cos are most of an evaluation's
+    // cost (glibc's cos also switches the rounding mode back and forth); reuse them when the
+    // three angle intervals are bit-identical to the previous evaluation on this thread.
     struct TrigCache {
       double key[6] = {NAN, NAN, NAN, NAN, NAN, NAN};
       S v[6];
@@ -468,13 +484,9 @@ void Quadrotor16Model::f(const S* x, const double* u, const S* d, S* xdot) const
   xdot[kWx + 1] = (tau_y - (jxx - jzz) * (wz * wx)) / jyy;
   xdot[kWx + 2] = (tau_z - (jyy - jxx) * (wx * wy)) / jzz;
 
-  // (16), dividing by Kv and R one at a time so that no rounded product enters the interval.
-  const S* om = x + kOmega1;
+  // (16).
   const S* osq[4] = {&o1, &o2, &o3, &o4};
-  for (int i = 0; i < 4; ++i) {
-    const S current = (S(u[i]) - om[i] / p.kv_radps_per_v) / p.resistance_ohm;
-    xdot[kOmega1 + i] = (current / p.kv_radps_per_v - S(p.kt) * *osq[i]) / p.rotor_inertia_kgm2;
-  }
+  for (int i = 0; i < 4; ++i) xdot[kOmega1 + i] = rotor_rate(x[kOmega1 + i], *osq[i], u[i]);
   // Integral action: i' = the held velocity error.
   if (has_integral())
     for (int j = 0; j < 3; ++j) xdot[kInt + j] = S(u[kErr + j]);
