@@ -13,8 +13,13 @@
 #include <gtest/gtest.h>
 
 #include <boost/numeric/interval.hpp>
+#include <algorithm>
+#include <bit>
 #include <cavern/interval.hpp>
+#include <cfenv>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <random>
 #include <string>
 #include <type_traits>
@@ -235,6 +240,128 @@ TEST(IntervalOpsChecker, DetectsZeroWidthInexactResults) {
   EXPECT_EQ(tiny.sign, 1);
   EXPECT_FALSE(encloses({1.0, 1.0}, tiny));
   EXPECT_TRUE(encloses({1.0, std::nextafter(1.0, 2.0)}, tiny));
+}
+
+// cavern::sin_cos (libm on the exact endpoints plus the extreme values at the multiples of pi/2
+// inside, one rounding-mode switch per call): on 100,000 random intervals of three kinds
+// (attitude-like boxes around 0, arbitrary boxes in [-20, 20] up to 8 wide, boxes whose
+// endpoints are within a few ulps of a multiple of pi/2), sin and cos must enclose the long
+// double reference at both endpoints, the midpoint and every multiple of pi/2 inside (where
+// the extreme value is reached). The same references miss the hull of the endpoint values
+// alone on many samples: the extremes are exercised. Also: the FPU rounds upward again after
+// the call, non-finite inputs give Boost's result, and sqrt2_interval() is [RD, RU] of sqrt 2.
+TEST(IntervalSinCos, EnclosesSinAndCosIncludingExtremes) {
+  constexpr int kSamples = 100000;
+  std::mt19937_64 rng(0x5EEDC05u);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::vector<IntervalRaw> x(kSamples), s(kSamples), c(kSamples);
+  std::vector<double> lo(kSamples), hi(kSamples);
+  for (int k = 0; k < kSamples; ++k) {
+    double l = 0, u = 0;
+    switch (k % 3) {
+      case 0: {  // around 0, up to 0.1 rad wide
+        l = -0.05 * uni(rng);
+        u = l + 0.1 * std::ldexp(uni(rng), -static_cast<int>(rng() % 40));
+        break;
+      }
+      case 1: {
+        l = -20.0 + 40.0 * uni(rng);
+        u = (rng() % 4 == 0) ? l : l + 8.0 * std::ldexp(uni(rng), -static_cast<int>(rng() % 50));
+        break;
+      }
+      default: {  // an endpoint a few ulps from b pi/2
+        const int b = static_cast<int>(rng() % 25) - 12;
+        const double m = b * (M_PI / 2);
+        const double e = std::ldexp(static_cast<double>(static_cast<int>(rng() % 9) - 4), -52) *
+                         std::max(1.0, std::fabs(m));
+        const double w = (rng() % 3 == 0) ? 0.0 : std::ldexp(uni(rng), -static_cast<int>(rng() % 50));
+        if (rng() & 1) {
+          l = m + e;
+          u = l + w;
+        } else {
+          u = m + e;
+          l = u - w;
+        }
+        break;
+      }
+    }
+    lo[k] = l;
+    hi[k] = u;
+  }
+  {
+    RoundingGuard guard;
+    for (int k = 0; k < kSamples; ++k) x[k] = IntervalRaw(lo[k], hi[k]);
+    // Calls of 1 to 5 intervals, as the vehicles use it.
+    for (int k = 0; k < kSamples;) {
+      const int n = std::min<int>(1 + static_cast<int>(rng() % 5), kSamples - k);
+      sin_cos(&x[k], static_cast<size_t>(n), &s[k], &c[k]);
+      k += n;
+    }
+    EXPECT_EQ(std::fegetround(), FE_UPWARD);
+  }
+  // sqrt2_interval() = [RD(sqrt 2), RU(sqrt 2)]: lo^2 < 2 < hi^2 exactly (fma residuals, in
+  // round-to-nearest) and hi is the next double after lo.
+  const double s2lo = sqrt2_interval().lower(), s2hi = sqrt2_interval().upper();
+  EXPECT_LT(std::fma(s2lo, s2lo, -2.0), 0.0);
+  EXPECT_GT(std::fma(s2hi, s2hi, -2.0), 0.0);
+  EXPECT_EQ(s2hi, std::nextafter(s2lo, INFINITY));
+  const long double pi_half = 1.5707963267948966192313216916397514L;
+  long misses = 0, endpoint_hull_misses = 0;
+  for (int k = 0; k < kSamples; ++k) {
+    std::vector<long double> pts{lo[k], hi[k], 0.5L * lo[k] + 0.5L * hi[k]};
+    for (long double b = std::ceil(lo[k] / pi_half); b * pi_half <= hi[k]; b += 1) {
+      if (b * pi_half >= lo[k]) pts.push_back(b * pi_half);
+    }
+    const long double sl = sinl(lo[k]), su = sinl(hi[k]), cl = cosl(lo[k]), cu = cosl(hi[k]);
+    bool ok = true, hull_ok = true;
+    for (long double p : pts) {
+      const long double sv = sinl(p), cv = cosl(p);
+      ok = ok && s[k].lower() <= sv && sv <= s[k].upper() && c[k].lower() <= cv &&
+           cv <= c[k].upper();
+      hull_ok = hull_ok && std::min(sl, su) <= sv && sv <= std::max(sl, su) &&
+                std::min(cl, cu) <= cv && cv <= std::max(cl, cu);
+    }
+    ok = ok && s[k].lower() >= -1 && s[k].upper() <= 1 && c[k].lower() >= -1 && c[k].upper() <= 1;
+    if (!ok && misses < 5)
+      ADD_FAILURE() << std::hexfloat << "[" << lo[k] << ", " << hi[k] << "]: sin ["
+                    << s[k].lower() << ", " << s[k].upper() << "], cos [" << c[k].lower() << ", "
+                    << c[k].upper() << "]";
+    misses += !ok;
+    endpoint_hull_misses += !hull_ok;
+  }
+  EXPECT_EQ(misses, 0) << "of " << kSamples;
+  EXPECT_GT(endpoint_hull_misses, kSamples / 50) << "the extremes were not exercised";
+
+  // Non-finite or empty: Boost's sin/cos.
+  RoundingGuard guard;
+  const IntervalRaw bad[2] = {IntervalRaw(0.0, INFINITY), IntervalRaw(-INFINITY, 1.0)};
+  IntervalRaw bs[2], bc[2];
+  sin_cos(bad, 2, bs, bc);
+  for (int k = 0; k < 2; ++k) {
+    const IntervalRaw rs = sin(bad[k]), rc = cos(bad[k]);
+    EXPECT_TRUE(bs[k].lower() == rs.lower() || (std::isnan(bs[k].lower()) && std::isnan(rs.lower())));
+    EXPECT_TRUE(bc[k].upper() == rc.upper() || (std::isnan(bc[k].upper()) && std::isnan(rc.upper())));
+  }
+}
+
+// The widening's inline next-double (WidenedTransc::down/up) is std::nextafter toward -inf/+inf.
+TEST(IntervalWidening, DownAndUpAreNextafter) {
+  using W = detail::WidenedTransc<double>;
+  const double inf = INFINITY, dmax = std::numeric_limits<double>::max(),
+               dmin = std::numeric_limits<double>::denorm_min(),
+               nmin = std::numeric_limits<double>::min();
+  std::vector<double> v{0.0, -0.0, dmin, -dmin, nmin, -nmin, 1.0, -1.0, dmax, -dmax, inf, -inf};
+  std::mt19937_64 rng(0x5EEDA17u);
+  for (int k = 0; k < 100000; ++k) v.push_back(std::bit_cast<double>(rng()));
+  for (double x : v) {
+    if (std::isnan(x)) continue;
+    const double d = W::down(x), u = W::up(x);
+    const double rd = std::nextafter(x, -inf), ru = std::nextafter(x, inf);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(d), std::bit_cast<std::uint64_t>(rd)) << std::hexfloat << x;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(u), std::bit_cast<std::uint64_t>(ru)) << std::hexfloat << x;
+  }
+  EXPECT_TRUE(std::isnan(W::down(NAN)));
+  EXPECT_TRUE(std::isnan(W::up(NAN)));
 }
 
 }  // namespace

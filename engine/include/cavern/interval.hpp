@@ -21,9 +21,14 @@
 #define CAVERN_INTERVAL_HPP
 
 #include <algorithm>
+#include <bit>
 #include <boost/numeric/interval.hpp>
+#include <cfenv>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <limits>
+#include <type_traits>
 
 #include "cavern/plugin_abi.h"
 
@@ -34,12 +39,23 @@ namespace detail {
 template <class T, int Ulps = 1>
 struct WidenedTransc : boost::numeric::interval_lib::rounded_arith_opp<T> {
   static T down(T v) {
-    for (int i = 0; i < Ulps; ++i) v = std::nextafter(v, -std::numeric_limits<T>::infinity());
+    for (int i = 0; i < Ulps; ++i) v = next_down(v);
     return v;
   }
   static T up(T v) {
-    for (int i = 0; i < Ulps; ++i) v = std::nextafter(v, std::numeric_limits<T>::infinity());
+    for (int i = 0; i < Ulps; ++i) v = -next_down(-v);
     return v;
+  }
+  // std::nextafter(v, -inf), for double without the libm call (same result for every v).
+  static T next_down(T v) {
+    if constexpr (std::is_same_v<T, double> && std::numeric_limits<double>::is_iec559) {
+      if (!(v > -std::numeric_limits<double>::infinity())) return v;  // NaN, -inf
+      if (v == 0) return -std::numeric_limits<double>::denorm_min();
+      const auto b = std::bit_cast<std::uint64_t>(v);
+      return std::bit_cast<double>(v > 0 ? b - 1 : b + 1);  // +inf -> DBL_MAX
+    } else {
+      return std::nextafter(v, -std::numeric_limits<T>::infinity());
+    }
   }
   T cos_down(const T& x) { return std::max(T(-1), down(std::cos(x))); }
   T cos_up(const T& x) { return std::min(T(1), up(std::cos(x))); }
@@ -84,6 +100,97 @@ T lower(const boost::numeric::interval<T, P>& x) {
 template <class T, class P>
 T upper(const boost::numeric::interval<T, P>& x) {
   return x.upper();
+}
+
+// [RD(sqrt 2), RU(sqrt 2)] as constants (tests/interval checks them exactly). Not
+// sqrt(IntervalRaw(2.0)): Boost's sqrt switches the rounding mode downward and back for the
+// lower bound (two fesetround, ~30 ns each), and g++ 12 -O2 -frounding-math may compute the
+// two bounds of a point interval's sqrt with ONE sqrtsd in the downward window (seen in
+// Quadrotor16Model::f and in tests/interval), giving [RD, RD], which misses sqrt 2.
+inline IntervalRaw sqrt2_interval() { return IntervalRaw(0x1.6a09e667f3bccp+0, 0x1.6a09e667f3bcdp+0); }
+
+// sin and cos of n intervals x[0..n) together: s[k] encloses sin over x[k], c[k] cos over
+// x[k]. Only under an active RoundingGuard (like every IntervalRaw operation). Sound by the
+// same argument as WidenedTransc, but not Boost's algorithm (which computes sin(x) as
+// cos(x - pi/2) and reduces the argument by 2 pi in interval arithmetic, so it calls libm on
+// perturbed arguments) and cheaper:
+//  - libm is called on the exact endpoints l and u, so |libm - true| <= 1 ulp (glibc's
+//    documented bound) and the true value lies in [down(v), up(v)] (WidenedTransc, 1 ulp);
+//  - between two consecutive multiples of pi/2 both functions are monotone, so over [l, u]
+//    their range is the hull of the endpoint values plus the extreme values (+-1) at the
+//    multiples b pi/2 inside [l, u]: sin is 1 at b = 1 mod 4 and -1 at b = 3, cos is 1 at
+//    b = 0 and -1 at b = 2. Those b are found rigorously: every such b lies in
+//    [ceil(L), floor(U)] with L <= l / (pi/2) <= ... <= u / (pi/2) <= U computed in interval
+//    arithmetic with Boost's enclosure of pi/2 (a b that is only possibly inside adds its
+//    extreme value: wider, still an enclosure); four or more candidates give [-1, 1];
+//  - glibc's sin/cos switch the FPU to round-to-nearest and back on every call when it rounds
+//    upward (that switch is most of their cost inside a guard): all 2n libm calls are made
+//    in ONE round-to-nearest window instead (the result is the same in either mode; a libm
+//    that honoured the mode would still be within 1 ulp in round-to-nearest). The window
+//    holds only libm calls: the endpoints are read before and widened after, and the calls
+//    (sincos, as sin and cos in one) cannot be moved across fesetround.
+// Non-finite or empty intervals fall back to Boost's sin/cos.
+inline void sin_cos(const IntervalRaw* x, size_t n, IntervalRaw* s, IntervalRaw* c) {
+  constexpr size_t kChunk = 8;
+  using W = detail::WidenedTransc<double>;
+  if (n > kChunk) {
+    for (size_t k = 0; k < n; k += kChunk) sin_cos(x + k, std::min(kChunk, n - k), s + k, c + k);
+    return;
+  }
+  // extreme[k] bits: 1 sin reaches 1, 2 sin reaches -1, 4 cos reaches 1, 8 cos reaches -1.
+  unsigned extreme[kChunk];
+  bool general[kChunk];
+  double end[2 * kChunk], sv[2 * kChunk], cv[2 * kChunk];
+  size_t calls = 0;
+  const IntervalRaw pi_half = bi::pi_half<IntervalRaw>();
+  for (size_t k = 0; k < n; ++k) {
+    const double l = x[k].lower(), u = x[k].upper();
+    general[k] = std::isfinite(l) && std::isfinite(u) && l <= u;
+    extreme[k] = 15u;
+    if (!general[k]) continue;
+    const double lq = (IntervalRaw(l) / pi_half).lower();  // <= l / (pi/2)
+    const double uq = (IntervalRaw(u) / pi_half).upper();  // >= u / (pi/2)
+    if (!(std::fabs(lq) < 0x1p50 && std::fabs(uq) < 0x1p50)) continue;
+    const double b_lo = std::ceil(lq), b_hi = std::floor(uq);  // exact
+    if (b_hi - b_lo >= 3.0) continue;                          // exact: small integers
+    unsigned e = 0;
+    for (double b = b_lo; b <= b_hi; b += 1.0) {
+      const long long m = ((static_cast<long long>(b) % 4) + 4) % 4;
+      e |= m == 0 ? 4u : m == 1 ? 1u : m == 2 ? 8u : 2u;
+    }
+    extreme[k] = e;
+    if (e == 15u) continue;
+    end[calls++] = l;
+    end[calls++] = u;
+  }
+  if (calls > 0) {
+    const int mode = std::fegetround();
+    std::fesetround(FE_TONEAREST);
+    for (size_t j = 0; j < calls; ++j) ::sincos(end[j], &sv[j], &cv[j]);
+    std::fesetround(mode);
+  }
+  size_t j = 0;
+  for (size_t k = 0; k < n; ++k) {
+    if (!general[k]) {
+      s[k] = sin(x[k]);
+      c[k] = cos(x[k]);
+      continue;
+    }
+    const unsigned e = extreme[k];
+    if (e == 15u) {
+      s[k] = IntervalRaw(-1.0, 1.0);
+      c[k] = IntervalRaw(-1.0, 1.0);
+      continue;
+    }
+    auto hull = [](double a, double b, bool max_one, bool min_one) {
+      const double lo = min_one ? -1.0 : std::max(-1.0, std::min(W::down(a), W::down(b)));
+      const double hi = max_one ? 1.0 : std::min(1.0, std::max(W::up(a), W::up(b)));
+      return IntervalRaw(lo, hi);
+    };
+    s[k] = hull(sv[j], sv[j + 1], e & 1u, e & 2u);
+    c[k] = hull(cv[j], cv[j + 1], e & 4u, e & 8u);
+    j += 2;
+  }
 }
 
 inline IntervalRaw from_abi(const cavern_interval& v) { return IntervalRaw(v.lo, v.hi); }

@@ -420,6 +420,16 @@ class Quadrotor16Model {
     return (current / p_.kv_radps_per_v - S(p_.kt) * omega_sq) / p_.rotor_inertia_kgm2;
   }
 
+  // sqrt(2): for intervals cavern::sqrt2_interval() (the bounds of Boost's interval sqrt,
+  // without its two rounding-mode switches per evaluation of f).
+  template <class S>
+  static S sqrt2() {
+    if constexpr (std::is_same_v<S, IntervalRaw>)
+      return sqrt2_interval();
+    else
+      return std::sqrt(S(2.0));
+  }
+
   Params p_{};
 };
 
@@ -438,18 +448,19 @@ void Quadrotor16Model::f(const S* x, const double* u, const S* d, S* xdot) const
     // three angle intervals are bit-identical to the previous evaluation on this thread.
     struct TrigCache {
       double key[6] = {NAN, NAN, NAN, NAN, NAN, NAN};
-      S v[6];
+      S s[3], c[3];  // sin and cos of roll, pitch, yaw
     };
     thread_local TrigCache c;
     const double key[6] = {x[kRoll].lower(),  x[kRoll].upper(), x[kPitch].lower(),
                            x[kPitch].upper(), x[kYaw].lower(),  x[kYaw].upper()};
+    // On a miss, the three sines and cosines in one call (cavern::sin_cos: libm on the exact
+    // endpoints, one rounding-mode switch for all six).
     if (std::memcmp(key, c.key, sizeof key) != 0) {
-      c.v[0] = sin(x[kRoll]), c.v[1] = cos(x[kRoll]);
-      c.v[2] = sin(x[kPitch]), c.v[3] = cos(x[kPitch]);
-      c.v[4] = sin(x[kYaw]), c.v[5] = cos(x[kYaw]);
+      static_assert(kPitch == kRoll + 1 && kYaw == kRoll + 2);
+      cavern::sin_cos(&x[kRoll], 3, c.s, c.c);
       std::memcpy(c.key, key, sizeof key);
     }
-    sr = c.v[0], cr = c.v[1], sp = c.v[2], cp = c.v[3], sy = c.v[4], cy = c.v[5];
+    sr = c.s[0], cr = c.c[0], sp = c.s[1], cp = c.c[1], sy = c.s[2], cy = c.c[2];
   } else {
     sr = sin(x[kRoll]), cr = cos(x[kRoll]);
     sp = sin(x[kPitch]), cp = cos(x[kPitch]);
@@ -476,7 +487,7 @@ void Quadrotor16Model::f(const S* x, const double* u, const S* d, S* xdot) const
   // (15b) and (13c) with diagonal J: w x (J w) = ((Jzz-Jyy) wy wz, (Jxx-Jzz) wz wx, (Jyy-Jxx) wx
   // wy).
   const S jxx(p.jxx_kgm2), jyy(p.jyy_kgm2), jzz(p.jzz_kgm2);
-  const S lkf = S(p.frame_diameter_m) * S(p.kf) / (S(2.0) * sqrt(S(2.0)));
+  const S lkf = S(p.frame_diameter_m) * S(p.kf) / (S(2.0) * sqrt2<S>());
   const S tau_x = lkf * ((o3 + o4) - (o1 + o2));
   const S tau_y = lkf * ((o2 + o3) - (o1 + o4));
   const S tau_z = S(p.kt) * ((o2 + o4) - (o1 + o3));
