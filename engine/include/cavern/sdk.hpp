@@ -43,6 +43,7 @@
 #include <concepts>
 #include <cstring>
 #include <memory>
+#include <new>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -222,6 +223,17 @@ void destroy(void* self) {
   delete static_cast<Instance<C>*>(self);
 }
 
+// CAVERN_MAX_STATE intervals of which only the first ones used are constructed: the
+// default constructor of IntervalRaw writes [0, 0], and zeroing 32 of them on every call
+// cost more than a component hook itself.
+struct IntervalBuffer {
+  union {
+    IntervalRaw v[CAVERN_MAX_STATE];
+  };
+  IntervalBuffer() {}
+  void put(size_t i, const IntervalRaw& x) { new (&v[i]) IntervalRaw(x); }
+};
+
 template <int Kind, class C>
 struct Vtable;
 
@@ -240,10 +252,10 @@ struct Vtable<CAVERN_KIND_VEHICLE, C> {
           if (i >= n)
             throw std::out_of_range("dynamics_interval_component: no component " +
                                     std::to_string(i) + " in " + std::to_string(n));
-          IntervalRaw xi[CAVERN_MAX_STATE], di[3];
-          for (size_t j = 0; j < n; ++j) xi[j] = from_abi(x[j]);
-          for (size_t j = 0; j < 3; ++j) di[j] = from_abi(d[j]);
-          *xdot_i = to_abi(c.dynamics_interval_component(i, xi, u, di));
+          IntervalBuffer xi, di;
+          for (size_t j = 0; j < n; ++j) xi.put(j, from_abi(x[j]));
+          for (size_t j = 0; j < 3; ++j) di.put(j, from_abi(d[j]));
+          *xdot_i = to_abi(c.dynamics_interval_component(i, xi.v, u, di.v));
         });
       };
     } else {
@@ -263,11 +275,12 @@ struct Vtable<CAVERN_KIND_VEHICLE, C> {
            cavern_interval* xdot) {
           return guarded<C>(s, [&](C& c) {
             const size_t n = c.info().state_dim;
-            IntervalRaw xi[CAVERN_MAX_STATE], di[3], fi[CAVERN_MAX_STATE];
-            for (size_t i = 0; i < n; ++i) xi[i] = from_abi(x[i]);
-            for (size_t i = 0; i < 3; ++i) di[i] = from_abi(d[i]);
-            c.dynamics_interval(xi, u, di, fi);
-            for (size_t i = 0; i < n; ++i) xdot[i] = to_abi(fi[i]);
+            IntervalBuffer xi, di, fi;
+            for (size_t i = 0; i < n; ++i) xi.put(i, from_abi(x[i]));
+            for (size_t i = 0; i < 3; ++i) di.put(i, from_abi(d[i]));
+            for (size_t i = 0; i < n; ++i) fi.put(i, IntervalRaw());
+            c.dynamics_interval(xi.v, u, di.v, fi.v);
+            for (size_t i = 0; i < n; ++i) xdot[i] = to_abi(fi.v[i]);
           });
         },
         [](void* s, const double* x, const double* v, double* u) {
