@@ -38,11 +38,10 @@ struct Evaluator {
     }
     return true;
   }
-  // Component i of f over a box (the vehicle's component hook if it has one, else the whole
-  // f); false if it is not finite.
-  bool component(const I* x, const double* u, size_t i, I& out) {
-    cavern_interval xa[CAVERN_MAX_STATE], fa;
-    for (size_t j = 0; j < n; ++j) xa[j] = to_abi(x[j]);
+  // Component i of f over a box given in ABI form (the vehicle's component hook if it has
+  // one, else the whole f); false if it is not finite.
+  bool component(const cavern_interval* xa, const double* u, size_t i, I& out) {
+    cavern_interval fa;
     veh.dynamics_interval_component(i, xa, u, d, &fa);
     if (veh.has_dynamics_interval_component())
       ++component_evals;
@@ -83,7 +82,8 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
   const I h2_01 = I(0.0, half_h2.upper());
 
   I X[CAVERN_MAX_STATE], B[CAVERN_MAX_STATE], E[CAVERN_MAX_STATE], F[CAVERN_MAX_STATE],
-      G[CAVERN_MAX_STATE], S[CAVERN_MAX_STATE], Xn[CAVERN_MAX_STATE];
+      G[CAVERN_MAX_STATE], Xn[CAVERN_MAX_STATE];
+  cavern_interval Ea[CAVERN_MAX_STATE];  // E in ABI form for the face bounds
   for (size_t i = 0; i < n; ++i) {
     const double w = i < cfg.halfwidth.size() ? cfg.halfwidth[i] : 0.0;
     X[i] = I(x_hat[i]) + I(-w, w);
@@ -157,17 +157,28 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
         seg[3 + a] = seg_a.upper();
       }
       // 4. Face bounds for self-dependent components (only f_i of each face box is needed).
+      // The face box S is E with component i replaced; E is converted to the ABI once per
+      // step and only component i is swapped in and back.
+      bool have_ea = false;
       for (size_t i = 0; i < n; ++i) {
         if (!faces[i]) continue;
-        for (size_t j = 0; j < n; ++j) S[j] = E[j];
+        if (!have_ea) {
+          for (size_t j = 0; j < n; ++j) Ea[j] = to_abi(E[j]);
+          have_ea = true;
+        }
         I fs;
-        S[i] = meet(I(X[i].lower()) + h01 * F[i], E[i]);
-        if (!f.component(S, u, i, fs)) continue;
-        const double lo = (I(X[i].lower()) + h * fs).lower();
-        S[i] = meet(I(X[i].upper()) + h01 * F[i], E[i]);
-        if (!f.component(S, u, i, fs)) continue;
-        const double hi = (I(X[i].upper()) + h * fs).upper();
-        if (lo <= hi) Xn[i] = meet(Xn[i], I(lo, hi));
+        Ea[i] = to_abi(meet(I(X[i].lower()) + h01 * F[i], E[i]));
+        const bool lo_ok = f.component(Ea, u, i, fs);
+        const double lo = lo_ok ? (I(X[i].lower()) + h * fs).lower() : 0.0;
+        bool hi_ok = false;
+        double hi = 0.0;
+        if (lo_ok) {
+          Ea[i] = to_abi(meet(I(X[i].upper()) + h01 * F[i], E[i]));
+          hi_ok = f.component(Ea, u, i, fs);
+          if (hi_ok) hi = (I(X[i].upper()) + h * fs).upper();
+        }
+        Ea[i] = to_abi(E[i]);
+        if (lo_ok && hi_ok && lo <= hi) Xn[i] = meet(Xn[i], I(lo, hi));
       }
       for (size_t i = 0; i < n; ++i) {
         X[i] = Xn[i];
