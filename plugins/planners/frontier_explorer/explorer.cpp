@@ -85,8 +85,8 @@ bool Explorer::replan(double t, const Vec3& pos) {
   ap.tight_cost = p_.tight_cost;
   ap.start_clearance_m = p_.collision_radius_m + 0.25 * p_.clearance_margin_m;
   ap.start_relax_m = 1.0;
-  ap.goal_tolerance_m = 0.6;
-  ap.goal_relax_m = 0.8;
+  ap.goal_tolerance_m = p_.goal_tolerance_m;
+  ap.goal_relax_m = p_.goal_tolerance_m + 0.2;
   ap.max_expansions = static_cast<size_t>(p_.max_expansions);
   AStar astar(*map_, ap);
   bool ok = false, trapped = false;

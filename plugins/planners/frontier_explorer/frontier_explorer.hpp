@@ -4,9 +4,10 @@
 // 6-neighbour) are kept up to date around the cells each scan changed and clustered; the
 // cluster with the best score = size_weight * ln(1 + size) - distance_weight * distance is
 // the target; A* on the octree's finest level (26-neighbourhood) finds a path through free
-// cells with collision_radius + clearance_margin_m clearance (unknown cells allowed only
-// within 1 m of the vehicle and 0.8 m of the goal frontier); a centripetal Catmull-Rom
-// spline through waypoints every waypoint_spacing_m smooths it; the command points at the
+// cells with collision_radius + clearance_margin_m clearance (or the tight margin, at a
+// cost; unknown cells allowed only within 1 m of the vehicle and goal_tolerance_m + 0.2 m of
+// the goal frontier); a centripetal Catmull-Rom spline through waypoints every
+// waypoint_spacing_m smooths it; the command points at the
 // carrot carrot_distance_m ahead of the closest spline sample (never moving backwards),
 // at min(max_speed_mps, approach_gain * distance left) and at least min_speed_mps; yaw rate
 // turns towards the direction of travel. Replans: near the end of the spline, path older
@@ -27,6 +28,9 @@
 //                                A* may also pass cells with only this margin, each step into
 //                                one costing tight_cost times its length (astar.hpp)
 //   tight_cost                   >= 1, default 3
+//   goal_tolerance_m      [m]    >= 0, default 0.6: A* reaches a target at any traversable cell
+//                                this close to it (unknown cells allowed within + 0.2 m); a
+//                                target with none is given up as goal_infeasible
 //   carrot_distance_m     [m]    > 0, default 2
 //   carrot_max_chord_m    [m]    >= 0, default 0.15: the carrot is pulled back along the spline
 //                                until the straight line to it stays this close to the spline
@@ -86,6 +90,7 @@ class FrontierExplorer {
     double clearance_margin_m = 0.2;
     double tight_clearance_margin_m = 0.0;
     double tight_cost = 3.0;
+    double goal_tolerance_m = 0.6;
     double carrot_distance_m = 2.0;
     double carrot_max_chord_m = 0.15;
     double max_speed_mps = 5.0;

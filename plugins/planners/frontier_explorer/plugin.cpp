@@ -25,6 +25,8 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
              "narrower passages allowed at a cost with this margin (0 = off)", non_negative()),
       number("tight_cost", &P::tight_cost, "", "A* step cost factor in such passages",
              Range{1, 1000, false, false}),
+      number("goal_tolerance_m", &P::goal_tolerance_m, "m",
+             "A* reaches a target at a traversable cell this close to it", non_negative()),
       number("carrot_distance_m", &P::carrot_distance_m, "m", "carrot ahead of the closest point",
              positive()),
       number("carrot_max_chord_m", &P::carrot_max_chord_m, "m",
@@ -79,6 +81,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.clearance_margin_m = p.clearance_margin_m;
   e.tight_clearance_margin_m = p.tight_clearance_margin_m;
   e.tight_cost = p.tight_cost;
+  e.goal_tolerance_m = p.goal_tolerance_m;
   e.carrot_distance_m = p.carrot_distance_m;
   e.carrot_max_chord_m = p.carrot_max_chord_m;
   e.max_speed_mps = p.max_speed_mps;
