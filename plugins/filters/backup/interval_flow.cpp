@@ -96,6 +96,10 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
   };
   store_point(0);
   bool have_guess = false;
+  auto report_evals = [&] {
+    out.dynamics_evals = f.evals;
+    out.component_evals = f.component_evals;
+  };
 
   for (size_t k = 0; k < steps; ++k) {
     const double* u = nominal.input(k);
@@ -103,8 +107,7 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
     for (int sub = 0; sub < subs; ++sub) {
       if (!have_guess) {
         if (!f(X, u, G)) {
-          out.dynamics_evals = f.evals;
-          out.component_evals = f.component_evals;
+          report_evals();
           return;
         }
         have_guess = true;
@@ -136,8 +139,7 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
         }
       }
       if (!verified || !f(E, u, F)) {
-        out.dynamics_evals = f.evals;
-        out.component_evals = f.component_evals;
+        report_evals();
         return;
       }
       // E is an enclosure of the step; tighten with F = f(E).
@@ -201,8 +203,7 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
   const double hb = pred.backup().backup_set_lower(kin);
   out.h_b_provided = !(hb == -INFINITY);
   out.h_b_lower = hb;
-  out.dynamics_evals = f.evals;
-  out.component_evals = f.component_evals;
+  report_evals();
   out.ok = true;
 }
 

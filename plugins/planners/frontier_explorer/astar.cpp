@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <queue>
+#include <utility>
 
 namespace cavern::explore {
 
@@ -28,19 +29,27 @@ double offset_distance(const GridKey& k, double res) {
   return std::sqrt(s);
 }
 
-// Cells whose cube comes closer than r to the centre of cell 0, nearest cube first: the first
-// occupied cell found is the nearest one.
-std::vector<GridKey> make_ball(double r, double res) {
-  std::vector<GridKey> b;
+// Cells whose cube comes closer than r to the centre of cell 0, nearest cube first (the first
+// occupied cell found is the nearest one), with their cube distances.
+std::vector<std::pair<double, GridKey>> make_ball(double r, double res) {
+  std::vector<std::pair<double, GridKey>> b;
   const int n = static_cast<int>(std::ceil(r / res + 0.5));
   for (int x = -n; x <= n; ++x)
     for (int y = -n; y <= n; ++y)
-      for (int z = -n; z <= n; ++z)
-        if (offset_distance({x, y, z}, res) < r) b.push_back({x, y, z});
-  std::stable_sort(b.begin(), b.end(), [res](const GridKey& a, const GridKey& c) {
-    return offset_distance(a, res) < offset_distance(c, res);
-  });
+      for (int z = -n; z <= n; ++z) {
+        const double d = offset_distance({x, y, z}, res);
+        if (d < r) b.push_back({d, {x, y, z}});
+      }
+  std::stable_sort(b.begin(), b.end(),
+                   [](const auto& a, const auto& c) { return a.first < c.first; });
   return b;
+}
+
+std::vector<GridKey> keys(const std::vector<std::pair<double, GridKey>>& b) {
+  std::vector<GridKey> k;
+  k.reserve(b.size());
+  for (const auto& e : b) k.push_back(e.second);
+  return k;
 }
 }  // namespace
 
@@ -48,11 +57,12 @@ AStar::AStar(const OccupancyQuery& q, const AStarParams& p)
     : q_(q),
       p_(p),
       tight_(p.tight_clearance_m > 0 && p.tight_clearance_m < p.clearance_m),
-      ball_(make_ball(p.clearance_m, q.resolution())),
-      ball_relaxed_(make_ball(std::min(p.start_clearance_m, p.clearance_m), q.resolution())) {
+      ball_relaxed_(keys(make_ball(std::min(p.start_clearance_m, p.clearance_m), q.resolution()))) {
   p_.tight_cost = std::max(1.0, p_.tight_cost);
-  ball_dist_.reserve(ball_.size());
-  for (const auto& d : ball_) ball_dist_.push_back(offset_distance(d, q.resolution()));
+  const auto b = make_ball(p.clearance_m, q.resolution());
+  ball_ = keys(b);
+  ball_dist_.reserve(b.size());
+  for (const auto& e : b) ball_dist_.push_back(e.first);
 }
 
 int AStar::clearance_class(const GridKey& k, bool relaxed) {
