@@ -1,12 +1,19 @@
 // bench_world [--mesh FILE] [--triangles N] [--scans N] [--threads N] [--at X Y Z] [--json]
 // A full VLP-16 scan: btCollisionWorld::rayTest baseline, performRaycast, our ordered traversal
 // on 1 thread and on all threads; load time and memory of the mesh.
+// bench_world --monitor: the ground-truth monitor's cost per physics step.
+// bench_world --obstacles [--scans N]: the filters' obstacle cloud with 10 scans kept, the
+// windowed trees (Obstacles::update) against one tree rebuilt over the window at every scan.
+#include <algorithm>
 #include <chrono>
+#include <deque>
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
 
 #include "world/bench_lidar.hpp"
+#include "world/lidar.hpp"
+#include "world/obstacles.hpp"
 #include "world/monitor.hpp"
 #include "world/synthetic.hpp"
 #include "world/world.hpp"
@@ -48,12 +55,82 @@ int bench_monitor(size_t triangles) {
   std::cout << "  one full FCL distance: " << 1e6 * fs / 200 << " us\n";
   return 0;
 }
+// Flies along the synthetic tube at 5 m/s with a VLP-16 at 10 Hz, keeping 10 scans. After
+// each scan: the cost of updating the cloud, then of 150 nearest-point queries along the next
+// 1.5 m and 150 box distances of growing boxes around them (what a backup filter asks per
+// tick), both for the windowed trees and for one tree over the window (the cost before the
+// windowed trees). Every answer of the two is compared.
+int bench_obstacles(size_t triangles, int scans) {
+  namespace syn = cavern::synthetic;
+  using clock = std::chrono::steady_clock;
+  const double length = 400, v = 5;
+  const auto m = syn::noisy_tube(triangles, length, 1.5, 7);
+  auto w = cavern::World::from_triangles(m.vertices, m.indices, "tube");
+  cavern::Lidar lidar(cavern::LidarConfig{}, w, 0, 1);
+  auto pos = [&](double t) {
+    return Eigen::Vector3d(syn::noisy_tube_centre(length, 0.1 + v * t / length));
+  };
+  cavern::Obstacles windowed, whole;
+  std::deque<std::vector<double>> kept;
+  cavern::Scan scan;
+  double upd_w = 0, upd_1 = 0, q_w = 0, q_1 = 0, sink = 0;
+  size_t queries = 0, mismatches = 0, points = 0;
+  auto secs = [](clock::time_point a) {
+    return std::chrono::duration<double>(clock::now() - a).count();
+  };
+  for (int k = 0; k < scans; ++k) {
+    const double t0 = 0.1 * k;
+    lidar.scan_into(scan, t0, [&](double t) {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.translation() = pos(t);
+      return T;
+    });
+    auto a = clock::now();
+    windowed.update(scan, 10);
+    upd_w += secs(a);
+    kept.push_back(scan.points_world);
+    if (kept.size() > 10) kept.pop_front();
+    a = clock::now();
+    std::vector<double> all;
+    for (const auto& h : kept) all.insert(all.end(), h.begin(), h.end());
+    whole.set_points(std::move(all));
+    upd_1 += secs(a);
+    points += whole.size();
+    const Eigen::Vector3d p0 = pos(t0 + 0.1), dir = (pos(t0 + 0.2) - p0).normalized();
+    for (int which = 0; which < 2; ++which) {
+      const cavern::Obstacles& o = which ? whole : windowed;
+      a = clock::now();
+      for (int i = 0; i < 150; ++i) {
+        const Eigen::Vector3d q = p0 + 0.01 * i * dir;
+        const Eigen::Vector3d half = Eigen::Vector3d::Constant(0.002 * i);
+        sink += o.nearest(q) + o.box_distance(q - half, q + half);
+      }
+      (which ? q_1 : q_w) += secs(a);
+    }
+    for (int i = 0; i < 150; i += 10) {
+      const Eigen::Vector3d q = p0 + 0.01 * i * dir;
+      const Eigen::Vector3d half = Eigen::Vector3d::Constant(0.002 * i);
+      if (windowed.nearest(q) != whole.nearest(q) ||
+          windowed.box_distance(q - half, q + half) != whole.box_distance(q - half, q + half))
+        ++mismatches;
+    }
+    queries += 300;
+  }
+  std::cout << "obstacles: " << scans << " scans, 10 kept (mean " << points / scans
+            << " points), " << triangles << "-triangle tube\n"
+            << "  update per scan: windowed " << 1e3 * upd_w / scans << " ms, one tree "
+            << 1e3 * upd_1 / scans << " ms (ratio " << upd_w / upd_1 << ")\n"
+            << "  query (nearest or box distance): windowed " << 1e6 * q_w / queries
+            << " us, one tree " << 1e6 * q_1 / queries << " us (ratio " << q_w / q_1 << ")\n"
+            << "  answers that differ: " << mismatches << " (checksum " << sink << ")\n";
+  return mismatches == 0 ? 0 : 1;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   cavern::BenchLidarOptions opt;
   bool json = false;
-  bool monitor = false;
+  bool monitor = false, obstacles = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto need = [&](int k) {
@@ -79,14 +156,17 @@ int main(int argc, char** argv) {
       json = true;
     } else if (a == "--monitor") {
       monitor = true;
+    } else if (a == "--obstacles") {
+      obstacles = true;
     } else {
       std::cerr << "usage: bench_world [--mesh FILE] [--triangles N] [--scans N] [--threads N] "
-                   "[--at X Y Z] [--json] [--monitor]\n";
+                   "[--at X Y Z] [--json] [--monitor] [--obstacles]\n";
       return 2;
     }
   }
   try {
     if (monitor) return bench_monitor(opt.synthetic_triangles);
+    if (obstacles) return bench_obstacles(opt.synthetic_triangles, std::max(opt.scans, 30));
     const auto r = cavern::bench_lidar(opt);
     std::cout << (json ? r.json() + "\n" : r.text());
   } catch (const std::exception& e) {

@@ -101,25 +101,59 @@ TEST(Obstacles, QueriesEqualBruteForce) {
   }
 }
 
-// Several scans, one tree each: the queries still equal a brute force over all kept points,
-// and indices refer to the concatenation oldest first. Scans overlap, are apart, or are empty.
+// Several scans: the queries still equal a brute force over all kept points, and indices
+// refer to the concatenation oldest first. Scans overlap, are apart, or are empty. With 4 and
+// 10 scans kept the cloud is split over a big tree (whose oldest scans leave the window) and a
+// small one; every phase of that cycle is reached.
 TEST(Obstacles, MultiScanQueriesEqualBruteForce) {
-  Obstacles o;
-  std::deque<std::vector<double>> kept;
-  for (uint64_t k = 0; k < 7; ++k) {
-    cavern::Scan s;
-    if (k != 3) {
-      s.points_world = random_cloud(k == 5 ? 1 : 800, 50 + k, k % 2 ? 4 : 9);
-      for (size_t i = 0; i < s.points_world.size(); i += 3) s.points_world[i] += 3.0 * k;
+  for (int keep : {1, 4, 10}) {
+    Obstacles o;
+    std::deque<std::vector<double>> kept;
+    const uint64_t scans = keep == 10 ? 24 : 7;
+    for (uint64_t k = 0; k < scans; ++k) {
+      cavern::Scan s;
+      if (k != 3 && k != 13) {
+        s.points_world = random_cloud(k == 5 ? 1 : 300 + 40 * (k % 5), 50 + k, k % 2 ? 4 : 9);
+        for (size_t i = 0; i < s.points_world.size(); i += 3) s.points_world[i] += 1.5 * k;
+      }
+      o.update(s, keep);
+      kept.push_back(s.points_world);
+      if (kept.size() > size_t(keep)) kept.pop_front();
+      std::vector<double> all;
+      for (const auto& v : kept) all.insert(all.end(), v.begin(), v.end());
+      ASSERT_EQ(o.points(), all);
+      SCOPED_TRACE(testing::Message() << "keep " << keep << " scan " << k);
+      if (all.empty())
+        EXPECT_TRUE(std::isinf(o.nearest({0, 0, 0})));
+      else
+        expect_brute_force(o, all, 200 + k);
     }
-    o.update(s, 4);
-    kept.push_back(s.points_world);
-    if (kept.size() > 4) kept.pop_front();
-    std::vector<double> all;
-    for (const auto& v : kept) all.insert(all.end(), v.begin(), v.end());
-    EXPECT_EQ(o.points(), all);
-    expect_brute_force(o, all, 200 + k);
   }
+}
+
+// The rebuild work: with 10 scans kept each point goes into a tree build about
+// 10/G + (G-1)/2 = 4 times (G = 4), not 10 times as with one tree rebuilt over the window.
+TEST(Obstacles, RebuildWorkIsAFractionOfTheWindow) {
+  EXPECT_EQ(Obstacles::group_for(1), 1);
+  EXPECT_EQ(Obstacles::group_for(2), 1);
+  EXPECT_EQ(Obstacles::group_for(10), 4);
+  Obstacles o;
+  const size_t per_scan = 100, scans = 400;
+  for (uint64_t k = 0; k < scans; ++k) {
+    cavern::Scan s;
+    s.points_world = random_cloud(per_scan, k);
+    o.update(s, 10);
+  }
+  const double per_point = double(o.points_indexed()) / double(per_scan * scans);
+  EXPECT_GT(per_point, 3.5);
+  EXPECT_LT(per_point, 4.5);
+  Obstacles whole;
+  for (uint64_t k = 0; k < 20; ++k) {
+    cavern::Scan s;
+    s.points_world = random_cloud(per_scan, k);
+    whole.update(s, 1);
+  }
+  EXPECT_EQ(whole.points_indexed(), 20 * per_scan);
 }
 
 TEST(Obstacles, BoxDistanceOfFlatAndPointBoxes) {
