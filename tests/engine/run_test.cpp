@@ -115,6 +115,25 @@ TEST(Run, WaypointSquareAtThreeMetresPerSecond) {
   EXPECT_TRUE(s["planner_done"].get<bool>());
 }
 
+// waypoints' start_s: the vehicle hovers until then, so the first waypoint is reached that
+// much later (give or take the drift of its hover under the scenario's 0.5 N random force).
+TEST(Run, WaypointsStartLate) {
+  TempDir dir;
+  const std::string scen = source_path("scenarios/waypoints_quadrotor.json");
+  double first[2] = {0, 0};
+  for (int late = 0; late < 2; ++late) {
+    const std::string out = dir / (late ? "late" : "now");
+    CliResult r = run_cavern("run --quiet '" + scen + "' --set /duration_s=10" +
+                             (late ? " --set /planner/params/start_s=1.5" : "") + " --out '" +
+                             out + "'");
+    ASSERT_EQ(r.code, 0) << r.err;
+    Json s = read_json(out + "/summary.json");
+    ASSERT_GE(s["planner"]["reach_times_s"].size(), 1u);
+    first[late] = s["planner"]["reach_times_s"][0].get<double>();
+  }
+  EXPECT_NEAR(first[1] - first[0], 1.5, 0.1);
+}
+
 TEST(Run, SameSeedGivesIdenticalBytes) {
   TempDir dir;
   Json sc = point_mass_scenario();

@@ -15,6 +15,8 @@
 //   loop                     boolean, default false: go round again instead of finishing
 //   yaw_to_heading           boolean, default false: command a yaw rate towards the heading
 //   yaw_gain          [1/s]  number >= 0, default 1
+//   start_s           [s]    number >= 0, default 0: hover (zero command) before this time,
+//                            e.g. until the LIDAR's first revolution has given the filters a cloud
 // Diagnostics (JSON): {"active": i, "reached": n, "total": N, "reach_times_s": [...],
 //                      "reach_errors_m": [...]} (distance to the waypoint when it was reached).
 #ifndef CAVERN_PLUGINS_WAYPOINTS_HPP
@@ -36,6 +38,7 @@ class Waypoints {
     bool loop = false;
     bool yaw_to_heading = false;
     double yaw_gain = 1.0;
+    double start_s = 0;
   };
   static const ParamTable<Params>& param_table() {
     static const ParamTable<Params> t = [] {
@@ -50,7 +53,8 @@ class Waypoints {
           boolean("loop", &Params::loop, "start over after the last waypoint"),
           boolean("yaw_to_heading", &Params::yaw_to_heading,
                   "turn towards the direction of travel"),
-          number("yaw_gain", &Params::yaw_gain, "1/s", "yaw-rate gain", non_negative())};
+          number("yaw_gain", &Params::yaw_gain, "1/s", "yaw-rate gain", non_negative()),
+          number("start_s", &Params::start_s, "s", "hover before this time", non_negative())};
       tt.with_check([](const Params& p, const std::string& base) {
         if (p.waypoints.empty())
           throw ParamError(base + "/waypoints: expected at least one waypoint");
@@ -69,6 +73,7 @@ class Waypoints {
       out.done = 1;
       return;
     }
+    if (in.t < p_.start_s) return;
     double dist = distance_to(active_, pos);
     // Reach as many waypoints as lie within the radius this tick.
     while (dist <= p_.arrival_radius_m) {
