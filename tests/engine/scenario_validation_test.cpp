@@ -67,6 +67,8 @@ std::vector<BadCase> cases() {
       {"lidar_param", lidar_case(), "", "/sensors/lidar/channels: expected a number, got a string"},
       {"lidar_without_world", with("/sensors", Json{{"lidar", Json::object()}}), "",
        "/sensors/lidar: a LIDAR needs a world"},
+      {"obstacle_index", with("/sensors", Json{{"obstacles", {{"index", "octree"}}}}), "",
+       "/sensors/obstacles/index: expected \"windowed\" or \"single\""},
       {"set_override", base_scenario().dump(), "--set /duration_s=-5",
        "/duration_s: expected a positive number"},
       {"set_into_scalar", base_scenario().dump(), "--set /duration_s/x=1",

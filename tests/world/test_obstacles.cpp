@@ -154,6 +154,17 @@ TEST(Obstacles, RebuildWorkIsAFractionOfTheWindow) {
     whole.update(s, 1);
   }
   EXPECT_EQ(whole.points_indexed(), 20 * per_scan);
+  // windowed = false: the whole window is rebuilt at every scan.
+  Obstacles single;
+  size_t expected = 0;
+  for (uint64_t k = 0; k < 30; ++k) {
+    cavern::Scan s;
+    s.points_world = random_cloud(per_scan, k);
+    single.update(s, 10, false);
+    expected += single.size();
+    expect_brute_force(single, single.points(), 900 + k);
+  }
+  EXPECT_EQ(single.points_indexed(), expected);
 }
 
 TEST(Obstacles, BoxDistanceOfFlatAndPointBoxes) {

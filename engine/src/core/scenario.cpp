@@ -224,11 +224,16 @@ class Parser {
     if (const Json* s = child(d, "sensors")) {
       only_keys(*s, "/sensors", {"lidar", "obstacles"});
       if (const Json* o = child(*s, "obstacles")) {
-        only_keys(*o, "/sensors/obstacles", {"keep_scans"});
+        only_keys(*o, "/sensors/obstacles", {"keep_scans", "index"});
         if (const Json* k = child(*o, "keep_scans")) {
           if (!k->is_number_integer() || k->get<long long>() < 1 || k->get<long long>() > 100)
             fail("/sensors/obstacles/keep_scans", "expected an integer in [1, 100]");
           sc.keep_scans = k->get<int>();
+        }
+        if (const Json* x = child(*o, "index")) {
+          if (!x->is_string() || (*x != "windowed" && *x != "single"))
+            fail("/sensors/obstacles/index", "expected \"windowed\" or \"single\"");
+          sc.obstacle_index = x->get<std::string>();
         }
       }
       if (const Json* l = child(*s, "lidar")) {
@@ -339,7 +344,7 @@ Json Scenario::resolved() const {
         {"start", {{"position", world.start_position}, {"yaw_deg", world.start_yaw_deg}}}};
   }
   j["vehicle"] = plugin_json(vehicle);
-  if (lidar) j["sensors"] = {{"lidar", *lidar}, {"obstacles", {{"keep_scans", keep_scans}}}};
+  if (lidar) j["sensors"] = {{"lidar", *lidar}, {"obstacles", {{"keep_scans", keep_scans}, {"index", obstacle_index}}}};
   j["uncertainty"] = {{"estimate_bound", estimate_table().to_json(estimate)},
                       {"disturbance", disturbance_table().to_json(disturbance)}};
   j["planner"] = plugin_json(planner);

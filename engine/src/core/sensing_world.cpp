@@ -109,6 +109,7 @@ class WorldSensing final : public Sensing {
       period_ = lidar_->period();
     }
     keep_scans_ = sc.keep_scans;
+    windowed_ = sc.obstacle_index == "windowed";
     if (!free_grid.empty()) {
       cavegen::FreeGrid g = cavegen::load_free_grid(free_grid);
       for (const auto& c : g.free_centres()) free_.insert(free_.end(), c.begin(), c.end());
@@ -129,7 +130,7 @@ class WorldSensing final : public Sensing {
     if (t + 1e-9 < t_end) return nullptr;
     const double c0 = cpu_now();
     lidar_->scan_into(scan_, scan_start_, [this](double tc) { return pose_at(tc); });
-    obstacles_.update(scan_, keep_scans_);
+    obstacles_.update(scan_, keep_scans_, windowed_);
     cpu_lidar_ += cpu_now() - c0;
     scan_start_ = t_end;
     // Keep only the poses the next revolution can need.
@@ -208,6 +209,7 @@ class WorldSensing final : public Sensing {
   std::deque<PoseSample> poses_;
   double period_ = 0.1, scan_start_ = 0;
   int keep_scans_ = 1;
+  bool windowed_ = true;
   long scans_ = 0;
   double cpu_lidar_ = 0, cpu_monitor_ = 0;
   bool has_start_ = false;

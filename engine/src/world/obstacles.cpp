@@ -213,7 +213,7 @@ size_t Obstacles::parts(Part* out) const {
   return n;
 }
 
-void Obstacles::update(const Scan& scan, int keep_scans) {
+void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
   const size_t keep = size_t(std::max(1, keep_scans));
   history_.push_back(scan.points_world);
   history_id_.push_back(next_id_++);
@@ -223,7 +223,7 @@ void Obstacles::update(const Scan& scan, int keep_scans) {
   points_.clear();
   for (const auto& h : history_) points_.insert(points_.end(), h.begin(), h.end());
 
-  const uint64_t group = uint64_t(group_for(keep_scans));
+  const uint64_t group = windowed ? uint64_t(group_for(keep_scans)) : 1;
   const bool rebuild_big = !big_from_history_ || first > big_last_ || newest - big_last_ >= group;
   if (rebuild_big) {
     small_.reset();

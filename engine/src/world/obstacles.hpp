@@ -34,8 +34,9 @@ class Obstacles {
   Obstacles(const Obstacles&) = delete;
   Obstacles& operator=(const Obstacles&) = delete;
 
-  // Adds the scan's world points and keeps those of the last keep_scans scans (>= 1).
-  void update(const Scan& scan, int keep_scans = 1);
+  // Adds the scan's world points and keeps those of the last keep_scans scans (>= 1). With
+  // windowed = false, one tree is rebuilt over the window every time (faster queries).
+  void update(const Scan& scan, int keep_scans = 1, bool windowed = true);
   // Replaces the cloud by these world points (3 per point); forgets earlier scans.
   void set_points(std::vector<double> points);
   void clear();
