@@ -344,7 +344,9 @@ Json Scenario::resolved() const {
         {"start", {{"position", world.start_position}, {"yaw_deg", world.start_yaw_deg}}}};
   }
   j["vehicle"] = plugin_json(vehicle);
-  if (lidar) j["sensors"] = {{"lidar", *lidar}, {"obstacles", {{"keep_scans", keep_scans}, {"index", obstacle_index}}}};
+  if (lidar)
+    j["sensors"] = {{"lidar", *lidar},
+                    {"obstacles", {{"keep_scans", keep_scans}, {"index", obstacle_index}}}};
   j["uncertainty"] = {{"estimate_bound", estimate_table().to_json(estimate)},
                       {"disturbance", disturbance_table().to_json(disturbance)}};
   j["planner"] = plugin_json(planner);

@@ -78,7 +78,7 @@ struct Scenario {
   std::optional<Json> lidar;  // validated by the LIDAR's own table
   int keep_scans = 1;         // sensors.obstacles.keep_scans: scans in the filters' cloud
   // sensors.obstacles.index: "windowed" (two KD-trees, cheap updates) or "single" (one tree
-  // rebuilt over the window at every scan: queries about 1.3-1.8x faster, updates 2.5x dearer).
+  // rebuilt over the window at every scan: queries about 1.25-1.4x faster, updates 2.5x dearer).
   std::string obstacle_index = "windowed";
   EstimateBound estimate;
   DisturbanceConfig disturbance;

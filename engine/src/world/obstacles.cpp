@@ -38,34 +38,39 @@ struct Obstacles::Tree {
   size_t size() const { return pts.size() / 3; }
 };
 
-// Tree point i is window point i + shift; points i < skip are not in the window.
-struct Obstacles::Part {
-  const Tree* tree = nullptr;
+namespace {
+// Where a tree's points sit in the window: tree point i is window point i + shift; points
+// i < skip are not in the window.
+struct Window {
   uint32_t skip = 0;
   int64_t shift = 0;
+  size_t index(uint32_t i) const { return size_t(int64_t(i) + shift); }
+};
+}  // namespace
+
+struct Obstacles::Part {
+  const Tree* tree = nullptr;
+  Window window;
 };
 
 namespace {
 
 // nanoflann result sets (the interface its searchLevel uses: worstDist, addPoint, full) that
-// skip a tree's leading points and translate indices into the window.
-struct NearestSet {
-  uint32_t skip = 0;
-  int64_t shift = 0;
+// skip a tree's leading points and translate indices into the window (Obstacles::search
+// sets the Window base for each tree).
+struct NearestSet : Window {
   double best = kInf;  // squared
   size_t idx = 0;
   bool full() const { return true; }
   double worstDist() const { return best; }
   bool addPoint(double d2, uint32_t i) {
     // Strict: among equal distances the first found wins (as nanoflann's KNNResultSet(1)).
-    if (i >= skip && d2 < best) best = d2, idx = size_t(int64_t(i) + shift);
+    if (i >= skip && d2 < best) best = d2, idx = index(i);
     return true;
   }
 };
 
-struct KnnSet {
-  uint32_t skip = 0;
-  int64_t shift = 0;
+struct KnnSet : Window {
   size_t k = 0, count = 0;
   std::vector<std::pair<double, size_t>> items;  // (d2, window index), nearest first
   explicit KnnSet(size_t cap) : k(cap), items(cap) {}
@@ -78,22 +83,20 @@ struct KnnSet {
     for (; j > 0 && items[j - 1].first > d2; --j)
       if (j < k) items[j] = items[j - 1];
     if (j < k) {
-      items[j] = {d2, size_t(int64_t(i) + shift)};
+      items[j] = {d2, index(i)};
       if (count < k) ++count;
     }
     return true;
   }
 };
 
-struct RadiusSet {
-  uint32_t skip = 0;
-  int64_t shift = 0;
+struct RadiusSet : Window {
   double r2 = 0;
   std::vector<std::pair<double, size_t>> items;
   bool full() const { return true; }
   double worstDist() const { return r2; }
   bool addPoint(double d2, uint32_t i) {
-    if (i >= skip && d2 < r2) items.push_back({d2, size_t(int64_t(i) + shift)});
+    if (i >= skip && d2 < r2) items.push_back({d2, index(i)});
     return true;
   }
 };
@@ -208,9 +211,19 @@ size_t Obstacles::parts(Part* out) const {
   // The small tree first: it holds the newest scans, taken nearest the vehicle, so its best
   // usually bounds the search of the big one tightly.
   const size_t live_big = big_ ? big_->size() - big_skip_ : 0;
-  if (small_) out[n++] = {small_.get(), 0, int64_t(live_big)};
-  if (live_big > 0) out[n++] = {big_.get(), uint32_t(big_skip_), -int64_t(big_skip_)};
+  if (small_) out[n++] = {small_.get(), {0, int64_t(live_big)}};
+  if (live_big > 0) out[n++] = {big_.get(), {uint32_t(big_skip_), -int64_t(big_skip_)}};
   return n;
+}
+
+template <class Set>
+void Obstacles::search(Set& rs, const Eigen::Vector3d& p) const {
+  Part ps[2];
+  const size_t np = parts(ps);
+  for (size_t j = 0; j < np; ++j) {
+    static_cast<Window&>(rs) = ps[j].window;
+    ps[j].tree->kd.findNeighbors(rs, p.data(), nanoflann::SearchParams());
+  }
 }
 
 void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
@@ -269,14 +282,8 @@ void Obstacles::set_points(std::vector<double> points) {
 void Obstacles::clear() { set_points({}); }
 
 double Obstacles::nearest(const Eigen::Vector3d& p, size_t* idx) const {
-  Part ps[2];
-  const size_t np = parts(ps);
   NearestSet rs;
-  for (size_t j = 0; j < np; ++j) {
-    rs.skip = ps[j].skip;
-    rs.shift = ps[j].shift;
-    ps[j].tree->kd.findNeighbors(rs, p.data(), nanoflann::SearchParams());
-  }
+  search(rs, p);
   if (idx) *idx = rs.idx;
   return std::sqrt(rs.best);
 }
@@ -284,29 +291,17 @@ double Obstacles::nearest(const Eigen::Vector3d& p, size_t* idx) const {
 size_t Obstacles::k_nearest(const Eigen::Vector3d& p, size_t k, size_t* out) const {
   k = std::min(k, size());
   if (k == 0) return 0;
-  Part ps[2];
-  const size_t np = parts(ps);
   KnnSet rs(k);
-  for (size_t j = 0; j < np; ++j) {
-    rs.skip = ps[j].skip;
-    rs.shift = ps[j].shift;
-    ps[j].tree->kd.findNeighbors(rs, p.data(), nanoflann::SearchParams());
-  }
+  search(rs, p);
   for (size_t i = 0; i < rs.count; ++i) out[i] = rs.items[i].second;
   return rs.count;
 }
 
 size_t Obstacles::within(const Eigen::Vector3d& p, double r, size_t* out, size_t max_out) const {
   if (!(r >= 0)) return 0;
-  Part ps[2];
-  const size_t np = parts(ps);
   RadiusSet rs;
   rs.r2 = r * r;
-  for (size_t j = 0; j < np; ++j) {
-    rs.skip = ps[j].skip;
-    rs.shift = ps[j].shift;
-    ps[j].tree->kd.findNeighbors(rs, p.data(), nanoflann::SearchParams());
-  }
+  search(rs, p);
   std::sort(rs.items.begin(), rs.items.end());  // nearest first, ties by index
   const size_t n = rs.items.size();
   for (size_t i = 0; i < n && i < max_out; ++i) out[i] = rs.items[i].second;
@@ -324,7 +319,7 @@ double Obstacles::box_distance(const Eigen::Vector3d& lo, const Eigen::Vector3d&
   const size_t np = parts(ps);
   double best = kInf;
   for (size_t j = 0; j < np && best > 0; ++j)
-    best = box_distance2(ps[j].tree->kd, ps[j].tree->pts.data(), ps[j].skip, lo, hi, best);
+    best = box_distance2(ps[j].tree->kd, ps[j].tree->pts.data(), ps[j].window.skip, lo, hi, best);
   return std::sqrt(best);
 }
 

@@ -73,6 +73,9 @@ class Obstacles {
   struct Tree;
   struct Part;  // a tree, the prefix of its points to skip, and its offset into points()
   size_t parts(Part* out) const;
+  // Runs a nanoflann search with result set rs over every part (defined in the .cpp).
+  template <class Set>
+  void search(Set& rs, const Eigen::Vector3d& p) const;
   void publish();
 
   std::vector<double> points_;               // the window, oldest scan first
