@@ -88,7 +88,8 @@ void BackupFilter::init() {
 }
 
 BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const double* v_hold,
-                                                double t_hold, const cavern_obstacles* obs) {
+                                                double t_hold, const cavern_obstacles* obs,
+                                                bool exact_steps) {
   ++flows_;
   Work& w = scratch_;
   const double inflate = pred_.radius() + p_.hard_margin_m;
@@ -131,9 +132,13 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
     integrate_interval(pred_, w.nom, x_hat, icfg_, w.ivl);
     ev.ok = w.ivl.ok;
     if (ev.ok) {
-      // Segment boxes, chunked (see the header).
+      // Segment boxes, chunked (see the header): a chunk's hull distance is a lower bound of
+      // each of its segments'. Chunks are visited by increasing hull distance; one that
+      // cannot lower h_min any more is not refined, so h_min is the same as with every chunk
+      // refined. Its per-step values then keep the hull's bound, unless exact_steps asks.
       constexpr size_t kChunk = 8;
       const double enough = 3.0 * p_.delta_m;
+      w.chunks.clear();
       for (size_t c = 0; c < steps; c += kChunk) {
         const size_t e = std::min(steps, c + kChunk);
         double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -143,9 +148,15 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
             hi[a] = std::max(hi[a], w.ivl.seg_box[k * 6 + 3 + a]);
           }
         const double hc = box_barrier(obs, lo, hi, inflate);
-        if (hc >= enough) {
+        w.chunks.push_back({std::isnan(hc) ? -INFINITY : hc, c});  // NaN: always refined
+      }
+      std::sort(w.chunks.begin(), w.chunks.end());
+      for (const auto& [hc, c] : w.chunks) {
+        const size_t e = std::min(steps, c + kChunk);
+        const bool refine = hc < enough && (exact_steps || !(hc >= ev.h_min));
+        if (!refine) {
           for (size_t k = c; k <= e; ++k) w.h[k] = std::min(w.h[k], hc);
-          ev.h_min = std::min(ev.h_min, hc);
+          if (hc >= enough) ev.h_min = std::min(ev.h_min, hc);
           continue;
         }
         for (size_t k = c; k < e; ++k) {
@@ -184,7 +195,9 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   pred_.backup_velocity(x, v_b);
 
   // The paper's law from the pure backup trajectory.
-  Evaluation ev = evaluate(x, nullptr, 0.0, in.obstacles);
+  // Per-step barrier values are only read when this tick's trajectory is written.
+  const bool exact = p_.traj_every > 0 && tick_ % p_.traj_every == 0;
+  Evaluation ev = evaluate(x, nullptr, 0.0, in.obstacles, exact);
   std::swap(best_, scratch_);
   double lambda = blend_lambda(ev.h_T, p_.delta_m);
 
@@ -192,7 +205,7 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
     double v[4];
     auto candidate = [&](double l) {
       blend(l, in.v_in, v_b, v);
-      return evaluate(x, v, control_dt_, in.obstacles);
+      return evaluate(x, v, control_dt_, in.obstacles, exact);
     };
     const double tol = p_.sound_tolerance_m;
     Evaluation e = candidate(lambda);

@@ -39,7 +39,9 @@
 // filter always brakes). The collision part is checked on the boxes in both cases. To save
 // box queries, chunks of 8 segments are first checked as one hull box; a chunk whose hull
 // has h >= 3 delta_m (lambda >= 0.9999) contributes that lower bound without refinement
-// (conservative).
+// (conservative). The others are refined segment by segment in order of increasing hull
+// h, skipping those whose hull h is already >= the minimum found (they cannot lower it):
+// h_T is the same as with every chunk refined, for fewer queries.
 //
 // Discrete-time soundness (mode = "sound"). Proposition 1 is continuous-time; the engine
 // holds v_safe for a whole control period, during which the blend can leave Omega. The sound
@@ -77,6 +79,7 @@
 #define CAVERN_FILTERS_BACKUP_BACKUP_FILTER_HPP
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "interval_flow.hpp"
@@ -130,8 +133,10 @@ class BackupFilter {
     double h_b = -INFINITY;   // h_b of the end state (robust: lower bound)
     bool ok = false;          // false if the interval enclosure failed
   };
+  // exact_steps: every per-step barrier value exact (the saved trajectory's h); otherwise
+  // only h_min is (steps that cannot lower it keep a lower bound).
   Evaluation evaluate(const double* x_hat, const double* v_hold, double t_hold,
-                      const cavern_obstacles* obs);
+                      const cavern_obstacles* obs, bool exact_steps = true);
 
   const Params& params() const { return p_; }
   const Predictor& predictor() const { return pred_; }
@@ -147,6 +152,7 @@ class BackupFilter {
     NominalTrajectory nom;
     IntervalFlow ivl;
     std::vector<double> h;  // per sample point (nominal) or point box (robust)
+    std::vector<std::pair<double, size_t>> chunks;  // robust: (hull h, first step)
     Evaluation ev;
   };
   void init();
