@@ -68,6 +68,7 @@ TEST(PluginLoader, AcceptsAnOlderVehicleVtableWithoutTheAppendedMembers) {
   EXPECT_FALSE(CAVERN_VTABLE_HAS(vt, cavern_vehicle_vtable, dynamics_interval_component));
   VehicleRef v(cavern_vehicle_ref{inst.self(), vt});
   EXPECT_FALSE(v.has_dynamics_interval_component());
+  EXPECT_FALSE(v.has_scalar_component_step());
   cavern_interval x[6] = {{0, 1}, {2, 3}, {4, 5}, {-1, 1}, {-2, 2}, {-3, 3}}, d[3] = {};
   const double u[4] = {0.5, 0.25, 0.125, 0};
   cavern_interval c{};
@@ -78,6 +79,32 @@ TEST(PluginLoader, AcceptsAnOlderVehicleVtableWithoutTheAppendedMembers) {
   EXPECT_EQ(c.lo, 0.125);
   EXPECT_EQ(c.hi, 0.125);
   EXPECT_THROW(v.dynamics_interval_component(6, x, u, d, &c), PluginCallError);
+}
+
+// A vehicle of ABI 1.1: dynamics_interval_component but not scalar_component_step.
+TEST(PluginLoader, AcceptsTheVehicleVtableOf1_1WithTheComponentHookOnly) {
+  std::string why;
+  auto lib = open_plugin(fixture("vehicle_1_1"), &why);
+  ASSERT_TRUE(lib.has_value()) << why;
+  PluginRegistry reg({CAVERN_FIXTURE_DIR});
+  PluginInstance inst =
+      reg.create(CAVERN_KIND_VEHICLE, "vehicle_1_1", Json::object(), nullptr, "s.json", "/vehicle");
+  const auto* vt = inst.vtable<cavern_vehicle_vtable>();
+  EXPECT_EQ(vt->vtable_size, CAVERN_VEHICLE_VTABLE_SIZE_1_1);
+  EXPECT_TRUE(CAVERN_VTABLE_HAS(vt, cavern_vehicle_vtable, dynamics_interval_component));
+  EXPECT_FALSE(CAVERN_VTABLE_HAS(vt, cavern_vehicle_vtable, scalar_component_step));
+  VehicleRef v(cavern_vehicle_ref{inst.self(), vt});
+  EXPECT_TRUE(v.has_dynamics_interval_component());
+  EXPECT_FALSE(v.has_scalar_component_step());
+  cavern_interval x[6] = {{0, 1}, {2, 3}, {4, 5}, {-1, 1}, {-2, 2}, {-3, 3}}, d[3] = {};
+  const double u[4] = {0.5, 0.25, 0.125, 0};
+  cavern_interval c{};
+  v.dynamics_interval_component(2, x, u, d, &c);  // = x[5], through the plugin's hook
+  EXPECT_EQ(c.lo, -3);
+  EXPECT_EQ(c.hi, 3);
+  cavern_interval out{7, 7};
+  EXPECT_FALSE(v.scalar_component_step(3, x[3], x[3], u, 0.01, &out));
+  EXPECT_EQ(out.lo, 7);  // untouched
 }
 
 TEST(PluginLoader, HandleOutlivesTheRegistry) {

@@ -6,6 +6,12 @@
 //  - integrate_interval gives bit-identical boxes with the hook and with the hook hidden (an
 //    ABI 1.0-sized vtable, or a NULL slot), and only the hook path calls it;
 //  - a vehicle class without the method gets a NULL slot.
+// And the optional hook scalar_component_step (quadrotor16's rotor speeds):
+//  - on random rotor boxes, voltages and steps it encloses the exact scalar flow (a long
+//    double RK4 reference of the end points and of interior points), where the same check
+//    catches a step without the Taylor remainder;
+//  - it is narrower than the generic first-order step in a transient;
+//  - the interval flow uses it for the four rotor speeds (and then needs no face bound).
 // Compiled with -frounding-math (INTERVAL_SOURCES): it holds RoundingGuards.
 #include <gtest/gtest.h>
 
@@ -199,12 +205,18 @@ void expect_same_flow(const IntervalFlow& a, const IntervalFlow& b, const char* 
 
 void check_flow_with_and_without_hook(QuadOwned& q) {
   StopHoverOwned bk;
-  const Predictor with(VehicleRef(vehicle_ref(q)), BackupRef(backup_ref(bk)));
+  // The component hook alone (an ABI 1.1-sized vtable: no scalar_component_step, which would
+  // replace the face bounds); then the same vehicle behind an ABI 1.0-sized vtable, and
+  // behind one whose component slot is NULL.
+  cavern_vehicle_vtable v11 = *q.vt();
+  v11.vtable_size = CAVERN_VEHICLE_VTABLE_SIZE_1_1;
+  const Predictor with(VehicleRef(cavern_vehicle_ref{q.self(), &v11}), BackupRef(backup_ref(bk)));
   ASSERT_TRUE(with.vehicle().has_dynamics_interval_component());
-  // The same vehicle behind an ABI 1.0-sized vtable, and behind one whose slot is NULL.
+  ASSERT_FALSE(with.vehicle().has_scalar_component_step());
   cavern_vehicle_vtable old = *q.vt(), null_slot = *q.vt();
   old.vtable_size = CAVERN_VEHICLE_VTABLE_SIZE_1_0;
   null_slot.dynamics_interval_component = nullptr;
+  null_slot.scalar_component_step = nullptr;
   const Predictor without(VehicleRef(cavern_vehicle_ref{q.self(), &old}),
                           BackupRef(backup_ref(bk)));
   const Predictor without_null(VehicleRef(cavern_vehicle_ref{q.self(), &null_slot}),
@@ -253,6 +265,174 @@ TEST(IntervalComponent, FlowBoxesAreBitIdenticalWithAndWithoutTheHook) {
 TEST(IntervalComponent, FlowBoxesAreBitIdenticalWithAndWithoutTheHookWithIntegral) {
   QuadOwned q{plugins::Quadrotor16Model(integral_params())};
   check_flow_with_and_without_hook(q);
+}
+
+// The exact flow of one rotor speed under a held voltage: RK4 in long double (the scalar ODE
+// is smooth; 4000 steps put its error far below a double's ulp at these magnitudes). Also
+// the range of the solution over the step (sampled at the RK4 nodes).
+struct RotorRef {
+  long double end, lo, hi;
+};
+RotorRef rotor_reference(const plugins::Quadrotor16Params& p, double w0, double v, double h) {
+  auto g = [&](long double w) {
+    const long double current = (v - w / p.kv_radps_per_v) / p.resistance_ohm;
+    return (current / p.kv_radps_per_v - p.kt * w * w) / p.rotor_inertia_kgm2;
+  };
+  const int steps = 4000;
+  const long double dt = h / steps;
+  long double w = w0, lo = w0, hi = w0;
+  for (int k = 0; k < steps; ++k) {
+    const long double k1 = g(w), k2 = g(w + dt / 2 * k1), k3 = g(w + dt / 2 * k2),
+                      k4 = g(w + dt * k3);
+    w += dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    lo = std::min(lo, w);
+    hi = std::max(hi, w);
+  }
+  return {w, lo, hi};
+}
+
+using StepFn = bool (*)(const plugins::Quadrotor16Model&, size_t, const IntervalRaw&,
+                        const IntervalRaw&, const double*, double, IntervalRaw&);
+
+// Random rotor boxes (speeds 0..900 rad/s, widths 0..20 rad/s), voltages 0..11.1 V and steps
+// 1..10 ms; `range` is the reference's range of the end points' solutions, widened by 1e-6
+// relative (a valid a priori enclosure: interior solutions lie between the end points').
+// Returns how many reference values (end points and two interior points) fall outside the
+// step's box, and the mean of (box width - exact width) in rad/s.
+int check_rotor_steps(StepFn step, int cases, unsigned seed, double* mean_excess) {
+  plugins::Quadrotor16Model model;
+  const plugins::Quadrotor16Params p;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int escapes = 0;
+  double excess = 0;
+  for (int c = 0; c < cases; ++c) {
+    const size_t i = 12 + c % 4;
+    double u[4] = {0, 0, 0, 0};
+    u[i - 12] = 11.1 * unit(rng);
+    const double a = 900 * unit(rng);
+    const double width = c % 5 == 0 ? 0.0 : 20 * unit(rng) * unit(rng);
+    const double b = a + width;
+    const double h = 0.001 + 0.009 * unit(rng);
+    const double mids[2] = {a + width * unit(rng), a + width * unit(rng)};
+    const RotorRef ra = rotor_reference(p, a, u[i - 12], h), rb = rotor_reference(p, b, u[i - 12], h);
+    const long double rlo = std::min(ra.lo, rb.lo), rhi = std::max(ra.hi, rb.hi);
+    const double pad = 1e-6 * static_cast<double>(rhi - rlo) + 1e-9 * static_cast<double>(rhi);
+    IntervalRaw out;
+    {
+      RoundingGuard guard;
+      const IntervalRaw range(static_cast<double>(rlo) - pad, static_cast<double>(rhi) + pad);
+      if (!step(model, i, IntervalRaw(a, b), range, u, h, out)) {
+        ADD_FAILURE() << "component " << i << " not handled";
+        return -1;
+      }
+    }
+    auto inside = [&](long double x) { return out.lower() <= x && x <= out.upper(); };
+    escapes += !inside(ra.end) + !inside(rb.end);
+    for (const double m : mids) escapes += !inside(rotor_reference(p, m, u[i - 12], h).end);
+    excess += (out.upper() - out.lower()) - static_cast<double>(rb.end - ra.end);
+  }
+  if (mean_excess) *mean_excess = excess / cases;
+  return escapes;
+}
+
+TEST(ScalarComponentStep, QuadrotorRotorStepEnclosesTheExactFlowAndBeatsFirstOrder) {
+  double hook = 0, first = 0;
+  const int esc = check_rotor_steps(
+      [](const plugins::Quadrotor16Model& m, size_t i, const IntervalRaw& x0,
+         const IntervalRaw& range, const double* u, double h, IntervalRaw& out) {
+        return m.scalar_component_step(i, x0, range, u, h, out);
+      },
+      600, 21, &hook);
+  EXPECT_EQ(esc, 0);
+  // The interval flow's generic step on the same inputs: x0 + h f_i(range).
+  const int esc_first = check_rotor_steps(
+      [](const plugins::Quadrotor16Model& m, size_t i, const IntervalRaw& x0,
+         const IntervalRaw& range, const double* u, double h, IntervalRaw& out) {
+        const IntervalRaw zero[3] = {IntervalRaw(0.0), IntervalRaw(0.0), IntervalRaw(0.0)};
+        IntervalRaw x[16];
+        x[i] = range;
+        out = x0 + IntervalRaw(h) * m.dynamics_interval_component(i, x, u, zero);
+        return true;
+      },
+      600, 21, &first);
+  EXPECT_EQ(esc_first, 0);
+  std::printf("rotor step, mean width beyond the exact one: %.4f rad/s (first order: %.4f)\n",
+              hook, first);
+  EXPECT_LT(hook, first / 4);
+}
+
+// The same check catches a step that drops the Taylor remainder (Euler from the end points).
+TEST(ScalarComponentStep, TheCheckCatchesAStepWithoutTheRemainder) {
+  const int esc = check_rotor_steps(
+      [](const plugins::Quadrotor16Model& m, size_t i, const IntervalRaw& x0, const IntervalRaw&,
+         const double* u, double h, IntervalRaw& out) {
+        const IntervalRaw zero[3] = {IntervalRaw(0.0), IntervalRaw(0.0), IntervalRaw(0.0)};
+        IntervalRaw x[16];
+        x[i] = IntervalRaw(x0.lower());
+        const IntervalRaw lo = x[i] + IntervalRaw(h) * m.dynamics_interval_component(i, x, u, zero);
+        x[i] = IntervalRaw(x0.upper());
+        const IntervalRaw hi = x[i] + IntervalRaw(h) * m.dynamics_interval_component(i, x, u, zero);
+        out = IntervalRaw(lo.lower(), hi.upper());
+        return true;
+      },
+      400, 22, nullptr);
+  EXPECT_GT(esc, 100);
+}
+
+TEST(ScalarComponentStep, OnlyTheRotorSpeedsAreScalar) {
+  plugins::Quadrotor16Model model(integral_params());
+  const double u[7] = {5, 5, 5, 5, 0.1, 0.1, 0.1};
+  RoundingGuard guard;
+  for (size_t i = 0; i < 19; ++i) {
+    IntervalRaw out(-7.0, -7.0);
+    const bool handled =
+        model.scalar_component_step(i, IntervalRaw(400, 401), IntervalRaw(390, 410), u, 0.01, out);
+    EXPECT_EQ(handled, i >= 12 && i < 16) << i;
+    if (!handled) {
+      EXPECT_EQ(out.lower(), -7.0);
+    }
+  }
+}
+
+// In a braking transient from 5 m/s the hook (default) against the face bounds (the scalar
+// slot hidden): the rotor boxes are narrower and so are the position boxes; the hook is
+// called 4 times per enclosure step and no face bound is evaluated.
+TEST(ScalarComponentStep, FlowUsesItForTheRotorsAndIsTighter) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  const double fly[4] = {5, 0, 0, 0};
+  const auto x = flown_state(q, fly, 150);
+  cavern_vehicle_vtable hidden = *q.vt();
+  hidden.scalar_component_step = nullptr;
+  const Predictor with(VehicleRef(vehicle_ref(q)), BackupRef(backup_ref(bk)));
+  const Predictor without(VehicleRef(cavern_vehicle_ref{q.self(), &hidden}),
+                          BackupRef(backup_ref(bk)));
+  ASSERT_TRUE(with.vehicle().has_scalar_component_step());
+  for (const int subs : {2, 3}) {
+    NominalTrajectory nom;
+    with.integrate(x.data(), nullptr, 0.0, 1.5, 0.01, nom);
+    const IntervalFlowConfig cfg = robust_config(with, x, 1.5, 1.0, subs);
+    IntervalFlow a, b;
+    filters::integrate_interval(with, nom, x.data(), cfg, a);
+    filters::integrate_interval(without, nom, x.data(), cfg, b);
+    ASSERT_TRUE(a.ok);
+    ASSERT_TRUE(b.ok);
+    EXPECT_EQ(a.scalar_steps, static_cast<int>(4 * subs * nom.steps));
+    EXPECT_EQ(a.component_evals, 0);
+    EXPECT_EQ(b.scalar_steps, 0);
+    EXPECT_GT(b.component_evals, 0);
+    auto width = [](const cavern_interval& v) { return v.hi - v.lo; };
+    for (size_t i = 12; i < 16; ++i) EXPECT_LT(width(a.final_box[i]), width(b.final_box[i])) << i;
+    const size_t k = nom.steps * 6;
+    for (int ax = 0; ax < 3; ++ax)
+      EXPECT_LE(a.point_box[k + 3 + ax] - a.point_box[k + ax],
+                b.point_box[k + 3 + ax] - b.point_box[k + ax])
+          << "axis " << ax << ", " << subs << " substeps";
+    std::printf("braking from 5 m/s, %d substeps: final x width %.3f m with the hook, %.3f m "
+                "with face bounds\n",
+                subs, a.point_box[k + 3] - a.point_box[k], b.point_box[k + 3] - b.point_box[k]);
+  }
 }
 
 }  // namespace

@@ -153,6 +153,25 @@ TEST(IntervalFlow, Quadrotor16TightBoxesEncloseSampledTrajectories) {
               hw[1], hw[2]);
 }
 
+// Braking from 5 m/s with the filter's defaults (3 enclosure steps per 10 ms, rotor speeds
+// +-0.1 % wide): the rotor speeds go through the vehicle's scalar_component_step.
+TEST(IntervalFlow, Quadrotor16BrakingWithRotorWidthEncloses) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  Plant plant(vehicle_ref(q), 0.001, 0.01);
+  const double p0[3] = {0, 0, 1.5};
+  q.model().hover_state(p0, 0.0, plant.x().data());
+  const double v[4] = {5, 0, 0, 0};
+  for (int i = 0; i < 250; ++i) plant.step(v);
+  const double deg = M_PI / 180;
+  double hw[3];
+  const int esc = run_sampling(q, bk, plant.x(), 1.5, 0.01,
+                               {0.05, 0.05, 0.5 * deg, 1.0 * deg, 1e-3, 1.0, 3}, 500, 6, hw);
+  EXPECT_EQ(esc, 0);
+  std::printf("quadrotor16 braking, T=1.5 s: final position half-widths %.3f %.3f %.3f m\n",
+              hw[0], hw[1], hw[2]);
+}
+
 TEST(IntervalFlow, Quadrotor16ZeroWidthStillEncloses) {
   QuadOwned q;
   StopHoverOwned bk;

@@ -115,11 +115,22 @@ typedef struct cavern_vehicle_vtable {
   int (*dynamics_interval_component)(void* self, uint32_t i, const cavern_interval* x,
                                      const double* u, const cavern_interval* d,
                                      cavern_interval* xdot_i);
+  /* For a component i whose derivative depends on x_i and u only (under a held u, a scalar
+   * autonomous ODE x_i' = g(x_i), e.g. a rotor speed driven by its voltage): an enclosure of
+   * x_i(t + h) for every solution with x_i(t) in x0, given that every such solution stays in
+   * `range` on [t, t + h] (the caller's a priori enclosure; it contains x0). Writes
+   * *handled = 1 and *out; for any other component writes *handled = 0 and leaves *out alone.
+   * Called under upward rounding like dynamics_interval. Meant to be much tighter than a
+   * first-order step (a scalar flow preserves order, so the plugin can bound the two end
+   * points' solutions with a higher-order Taylor bound). Optional (NULL = none). */
+  int (*scalar_component_step)(void* self, uint32_t i, cavern_interval x0, cavern_interval range,
+                               const double* u, double h, cavern_interval* out, int* handled);
 } cavern_vehicle_vtable;
 
-/* The vehicle vtable's size before dynamics_interval_component was appended; the host accepts
- * it (and sizeof(cavern_vehicle_vtable)). */
+/* Earlier sizes of the vehicle vtable, which the host accepts (and sizeof(cavern_vehicle_vtable)):
+ * before dynamics_interval_component was appended, and before scalar_component_step was. */
 #define CAVERN_VEHICLE_VTABLE_SIZE_1_0 offsetof(cavern_vehicle_vtable, dynamics_interval_component)
+#define CAVERN_VEHICLE_VTABLE_SIZE_1_1 offsetof(cavern_vehicle_vtable, scalar_component_step)
 
 /* Nonzero when the vtable pointed to by vt (of struct type TYPE) is large enough to hold
  * MEMBER and MEMBER is not NULL. */

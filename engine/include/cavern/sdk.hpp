@@ -25,6 +25,11 @@
 //                          const cavern::IntervalRaw* d) const;
 //                      (component i of dynamics_interval, computed alone; must enclose it
 //                      and should equal it bit for bit. Without it the vtable slot is NULL.)
+//                      bool scalar_component_step(size_t i, const cavern::IntervalRaw& x0,
+//                          const cavern::IntervalRaw& range, const double* u, double h,
+//                          cavern::IntervalRaw& out) const;
+//                      (plugin_abi.h: x_i after a step h of a component whose derivative
+//                      depends on x_i and u only; false for other components.)
 //   backup:  void velocity(const cavern_kinematics& k, double* v_b) const;
 //            double backup_set(const cavern_kinematics& k) const;
 //            double backup_set_lower(const cavern_kinematics_interval& k) const;
@@ -70,6 +75,8 @@ class VehicleRef {
     // An appended member: absent if the plugin's vtable predates it.
     if (CAVERN_VTABLE_HAS(r_.vt, cavern_vehicle_vtable, dynamics_interval_component))
       component_ = r_.vt->dynamics_interval_component;
+    if (CAVERN_VTABLE_HAS(r_.vt, cavern_vehicle_vtable, scalar_component_step))
+      scalar_ = r_.vt->scalar_component_step;
   }
   const cavern_vehicle_info& info() const { return info_; }
   size_t n() const { return info_.state_dim; }
@@ -98,6 +105,18 @@ class VehicleRef {
     cavern_interval all[CAVERN_MAX_STATE];
     dynamics_interval(x, u, d, all);
     *xdot_i = all[i];
+  }
+  // True when the vehicle provides scalar_component_step.
+  bool has_scalar_component_step() const { return scalar_ != nullptr; }
+  // The vehicle's scalar_component_step; false (out untouched) if component i is not scalar or
+  // the vehicle has no such hook.
+  bool scalar_component_step(size_t i, cavern_interval x0, cavern_interval range, const double* u,
+                             double h, cavern_interval* out) const {
+    if (!scalar_ || i >= n()) return false;
+    int handled = 0;
+    check(scalar_(r_.self, static_cast<uint32_t>(i), x0, range, u, h, out, &handled),
+          "scalar_component_step");
+    return handled != 0;
   }
   void controller(const double* x, const double* v_des, double* u) const {
     check(r_.vt->controller(r_.self, x, v_des, u), "controller");
@@ -130,6 +149,7 @@ class VehicleRef {
   cavern_vehicle_ref r_{};
   cavern_vehicle_info info_{};
   decltype(cavern_vehicle_vtable::dynamics_interval_component) component_ = nullptr;
+  decltype(cavern_vehicle_vtable::scalar_component_step) scalar_ = nullptr;
 };
 
 class BackupRef {
@@ -262,6 +282,25 @@ struct Vtable<CAVERN_KIND_VEHICLE, C> {
       return nullptr;
     }
   }
+  using ScalarFn = decltype(cavern_vehicle_vtable::scalar_component_step);
+  // The optional scalar step hook: NULL unless C has scalar_component_step.
+  static ScalarFn scalar() {
+    if constexpr (requires(const C& c, size_t i, const IntervalRaw& x, const double* u,
+                           IntervalRaw& out) {
+                    { c.scalar_component_step(i, x, x, u, 0.0, out) } -> std::same_as<bool>;
+                  }) {
+      return [](void* s, uint32_t i, cavern_interval x0, cavern_interval range, const double* u,
+                double h, cavern_interval* out, int* handled) {
+        return guarded<C>(s, [&](C& c) {
+          IntervalRaw r;
+          *handled = c.scalar_component_step(i, from_abi(x0), from_abi(range), u, h, r) ? 1 : 0;
+          if (*handled) *out = to_abi(r);
+        });
+      };
+    } else {
+      return nullptr;
+    }
+  }
   static const cavern_vehicle_vtable* get() {
     static const cavern_vehicle_vtable vt = {
         sizeof(cavern_vehicle_vtable),
@@ -306,7 +345,8 @@ struct Vtable<CAVERN_KIND_VEHICLE, C> {
           });
         },
         &last_error<C>,
-        component()};
+        component(),
+        scalar()};
     return &vt;
   }
 };

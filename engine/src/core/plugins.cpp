@@ -44,13 +44,15 @@ bool check_vtable(const cavern_descriptor* d, std::string* why) {
   }
   uint32_t got = *static_cast<const uint32_t*>(d->vtable);
   size_t want = 0;
-  size_t older = 0;  // an accepted earlier size, 0 if none
+  std::string older;  // accepted earlier sizes, for the message
   bool hooks = false;
   switch (d->kind) {
     case CAVERN_KIND_VEHICLE: {
       want = sizeof(cavern_vehicle_vtable);
-      older = CAVERN_VEHICLE_VTABLE_SIZE_1_0;
-      if (got == older) want = older;
+      older = " or " + std::to_string(CAVERN_VEHICLE_VTABLE_SIZE_1_0) + " or " +
+              std::to_string(CAVERN_VEHICLE_VTABLE_SIZE_1_1);
+      if (got == CAVERN_VEHICLE_VTABLE_SIZE_1_0 || got == CAVERN_VEHICLE_VTABLE_SIZE_1_1)
+        want = got;
       // Only members below CAVERN_VEHICLE_VTABLE_SIZE_1_0 are read here.
       auto* v = static_cast<const cavern_vehicle_vtable*>(d->vtable);
       hooks = got == want && v->info && v->dynamics && v->dynamics_interval && v->controller &&
@@ -78,7 +80,7 @@ bool check_vtable(const cavern_descriptor* d, std::string* why) {
   }
   if (got != want) {
     *why = std::string(kind_name(d->kind)) + " vtable size " + std::to_string(got) + ", expected " +
-           std::to_string(want) + (older ? " or " + std::to_string(older) : std::string());
+           std::to_string(want) + older;
     return false;
   }
   if (!hooks) {

@@ -68,7 +68,7 @@
 //  traj_every             -     10       write the trajectory every N ticks (0 = never)
 //  backup_set_scale       m     1        scale of h_b when h_b(phi_T) < 0 (see 2.)
 //  other_state_rel_bound  -     0        robust: relative bound on non-kinematic states
-//  interval_substeps      -     4        robust: enclosure steps per step_s (interval_flow.hpp)
+//  interval_substeps      -     3        robust: enclosure steps per step_s (interval_flow.hpp)
 //  bisection_steps        -     6        sound: halvings of lambda
 //  sound_tolerance_m      m     0.01     sound: accepted trajectories have h_T >= this
 //  robust_backup_set      -     "nominal" robust: "nominal" | "box", how h_b(phi_T) is checked
@@ -101,7 +101,7 @@ struct BackupParams {
   int bisection_steps = 6;
   double sound_tolerance_m = 0.01;
   std::string robust_backup_set = "nominal";
-  int interval_substeps = 4;
+  int interval_substeps = 3;
 };
 
 // Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).

@@ -51,6 +51,20 @@ struct Evaluator {
     return finite(out) && fa.lo <= fa.hi;
   }
   int component_evals = 0;
+  // The vehicle's scalar_component_step on component i, remembered per component (a
+  // component either is scalar or is not); false if it is not or the result is not finite.
+  bool scalar(size_t i, const I& x0, const I& range, const double* u, double h, I& out) {
+    if (is_scalar[i] == 0) return false;
+    cavern_interval r{};
+    const bool handled = veh.scalar_component_step(i, to_abi(x0), to_abi(range), u, h, &r);
+    is_scalar[i] = handled ? 1 : 0;
+    if (!handled) return false;
+    ++scalar_steps;
+    out = from_abi(r);
+    return finite(out) && r.lo <= r.hi;
+  }
+  signed char is_scalar[CAVERN_MAX_STATE];  // -1 unknown, 0 no, 1 yes
+  int scalar_steps = 0;
 };
 
 }  // namespace
@@ -72,6 +86,7 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
 
   RoundingGuard guard;  // one per flow
   Evaluator f{pred.vehicle(), n, {}, 0};
+  for (size_t i = 0; i < n; ++i) f.is_scalar[i] = pred.vehicle().has_scalar_component_step() ? -1 : 0;
   const I dbox(-cfg.max_force_n, cfg.max_force_n);
   for (auto& di : f.d) di = to_abi(dbox);
   const int subs = std::max(1, cfg.substeps);
@@ -99,6 +114,7 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
   auto report_evals = [&] {
     out.dynamics_evals = f.evals;
     out.component_evals = f.component_evals;
+    out.scalar_steps = f.scalar_steps;
   };
 
   for (size_t k = 0; k < steps; ++k) {
@@ -158,12 +174,19 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
         seg[a] = seg_a.lower();
         seg[3 + a] = seg_a.upper();
       }
-      // 4. Face bounds for self-dependent components (only f_i of each face box is needed).
+      // 4. Scalar components (the vehicle's own step, see the header); they need no face bound.
+      bool scalar_done[CAVERN_MAX_STATE];
+      for (size_t i = 0; i < n; ++i) {
+        I si;
+        scalar_done[i] = f.scalar(i, X[i], E[i], u, hr, si);
+        if (scalar_done[i]) Xn[i] = meet(Xn[i], si);
+      }
+      // 5. Face bounds for self-dependent components (only f_i of each face box is needed).
       // The face box S is E with component i replaced; E is converted to the ABI once per
       // step and only component i is swapped in and back.
       bool have_ea = false;
       for (size_t i = 0; i < n; ++i) {
-        if (!faces[i]) continue;
+        if (!faces[i] || scalar_done[i]) continue;
         if (!have_ea) {
           for (size_t j = 0; j < n; ++j) Ea[j] = to_abi(E[j]);
           have_ea = true;

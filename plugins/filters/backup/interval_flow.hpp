@@ -90,6 +90,7 @@ struct IntervalFlow {
   bool h_b_provided = false;               // false if the backup has no interval h_b
   int dynamics_evals = 0;                  // whole-f evaluations (dynamics_interval)
   int component_evals = 0;                 // dynamics_interval_component calls (face bounds)
+  int scalar_steps = 0;                    // scalar_component_step results used
 };
 
 // Encloses the flow around `nominal` (which must start at x_hat). Holds one RoundingGuard.

@@ -27,4 +27,19 @@ IntervalRaw Quadrotor16Model::dynamics_interval_component(size_t i, const Interv
   return all[i];
 }
 
+bool Quadrotor16Model::scalar_component_step(size_t i, const IntervalRaw& x0,
+                                             const IntervalRaw& range, const double* u, double h,
+                                             IntervalRaw& out) const {
+  if (i < static_cast<size_t>(kOmega1) || i >= static_cast<size_t>(kOmega1 + 4)) return false;
+  const double v = u[i - kOmega1];
+  const IntervalRaw hh(h);
+  const IntervalRaw second = hh * hh / 2.0 * (rotor_rate_slope(range) * rotor_rate(range, sq(range), v));
+  auto end = [&](double w) {
+    const IntervalRaw wi(w);
+    return wi + hh * rotor_rate(wi, sq(wi), v) + second;
+  };
+  out = IntervalRaw(end(x0.lower()).lower(), end(x0.upper()).upper());
+  return true;
+}
+
 }  // namespace cavern::plugins

@@ -290,6 +290,17 @@ class Quadrotor16Model {
   // states; the others evaluate the whole f. Requires an active cavern::RoundingGuard.
   IntervalRaw dynamics_interval_component(size_t i, const IntervalRaw* x, const double* u,
                                           const IntervalRaw* d) const;
+  // The SDK's optional scalar_component_step, for the rotor speeds: under a held voltage,
+  // (16) is a scalar autonomous ODE Omega' = g(Omega), whose solutions keep their order, so
+  // over x0 = [a, b] the speed after h lies in [phi_h(a), phi_h(b)]. Each end point's
+  // solution is bounded by Taylor's theorem with the Lagrange remainder,
+  //   phi_h(w) in w + h g(w) + (h^2 / 2) g'(range) g(range),   (Omega'' = g'(Omega) g(Omega))
+  // with g'(w) = -(1 / (Kv^2 R) + 2 kt w) / J_rot and `range` the caller's enclosure of the
+  // speeds over the step; all in interval arithmetic (requires a cavern::RoundingGuard).
+  // Its error is second order in the step where the generic first-order step's is
+  // h^2 |g'| |g| (large in a transient). False for every other component.
+  bool scalar_component_step(size_t i, const IntervalRaw& x0, const IntervalRaw& range,
+                             const double* u, double h, IntervalRaw& out) const;
 
   // Rotor speed whose steady-state thrust, summed over four rotors, balances gravity over
   // c = cos(phi) cos(theta).
@@ -418,6 +429,12 @@ class Quadrotor16Model {
     // Dividing by Kv and R one at a time so that no rounded product enters the interval.
     const S current = (S(voltage) - omega / p_.kv_radps_per_v) / p_.resistance_ohm;
     return (current / p_.kv_radps_per_v - S(p_.kt) * omega_sq) / p_.rotor_inertia_kgm2;
+  }
+  // d rotor_rate / d omega (the voltage is held).
+  template <class S>
+  S rotor_rate_slope(const S& omega) const {
+    const S back_emf = S(1.0) / p_.kv_radps_per_v / p_.resistance_ohm / p_.kv_radps_per_v;
+    return (-back_emf - S(2.0 * p_.kt) * omega) / p_.rotor_inertia_kgm2;
   }
 
   // sqrt(2): for intervals cavern::sqrt2_interval() (the bounds of Boost's interval sqrt,
