@@ -130,8 +130,76 @@ TEST(ClosedLoop, SoundModeNeverEndsATickWithNegativeBarrier) {
   }
 }
 
+// horizon_end = "settled": the trajectory ends once the nominal has settled in S_b. From
+// hover it is a single point; from 3 m/s it is shorter than the fixed 1.5 s and ends settled
+// (from 5 m/s the nominal is not settled within 1.5 s: h_b 0.88 at the end).
+TEST(ClosedLoop, SettledHorizonEndsWhereTheNominalSettles) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupParams fixed, settled;
+  settled.horizon_end = "settled";
+  Cloud wall = Cloud::wall_x(kWallX, 0, 1.5, 3.0, 0.15);
+  std::vector<double> x(16);
+  const double p0[3] = {0, 0, 1.5};
+  q.model().hover_state(p0, 0.0, x.data());
+  filters::BackupFilter ff(fixed, quad_predictor(q, bk), kUnc, 0.01),
+      fs(settled, quad_predictor(q, bk), kUnc, 0.01);
+  const double v_in[4] = {5, 0, 0, 0};
+  auto decide = [&](filters::BackupFilter& f) {
+    cavern_filter_input in{0.0, x.data(), 16, v_in, wall.abi()};
+    cavern_filter_output out = fresh_output();
+    f.filter(in, out);
+    return out;
+  };
+  decide(ff);
+  decide(fs);
+  EXPECT_EQ(ff.nominal().steps, 150u);
+  EXPECT_EQ(fs.nominal().steps, 0u);
+  x[3] = 3.0;  // 3 m/s towards the wall, level
+  decide(ff);
+  const cavern_filter_output out = decide(fs);
+  EXPECT_EQ(ff.nominal().steps, 150u);
+  EXPECT_GT(fs.nominal().steps, 50u);
+  EXPECT_LT(fs.nominal().steps, 150u);
+  EXPECT_GE(fs.predictor().backup_set(fs.nominal().final_state()), settled.settled_h_b);
+  EXPECT_LT(fs.predictor().backup_set(fs.nominal().state(fs.nominal().steps - 1)),
+            settled.settled_h_b);
+  EXPECT_TRUE(std::isfinite(out.h_T));
+}
+
+// The robust filter with a settled end under the same 1 N push: still no collision and at
+// least 0.2 m, and it gets nearer the wall than with the fixed horizon (whose boxes keep
+// growing after the stop). The sound mode's invariant holds with it too.
+TEST(ClosedLoop, SettledHorizonRobustIsSafeAndLessConservative) {
+  RunStats st[2];
+  for (int i = 0; i < 2; ++i) {
+    QuadOwned q;
+    StopHoverOwned bk;
+    filters::BackupParams p;
+    p.robust = true;
+    if (i == 1) p.horizon_end = "settled";
+    filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+    st[i] = fly(f, q, 8.0, 1.0, 2.0);
+  }
+  std::printf("robust, 1 N towards the wall: min clearance %.3f m (fixed T) vs %.3f m (settled)\n",
+              st[0].min_clearance, st[1].min_clearance);
+  EXPECT_FALSE(st[1].collided);
+  EXPECT_GT(st[1].min_clearance, 0.2);
+  EXPECT_LT(st[1].min_clearance, st[0].min_clearance - 0.3);
+
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupParams p;
+  p.mode = "sound";
+  p.horizon_end = "settled";
+  filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+  const auto ss = fly(f, q, 8.0);
+  EXPECT_EQ(ss.ticks_negative, 0);
+  EXPECT_FALSE(ss.collided);
+}
+
 TEST(ClosedLoop, PaperModeBarrierAtTicks) {
-  // Not an assertion of failure: records how low the paper's law lets h_T go at a tick.
+  // Records how low the paper's law lets h_T go at a tick.
   QuadOwned q;
   StopHoverOwned bk;
   filters::BackupFilter f(filters::BackupParams{}, quad_predictor(q, bk), kUnc, 0.01);
@@ -139,6 +207,9 @@ TEST(ClosedLoop, PaperModeBarrierAtTicks) {
   std::printf("backup paper nominal: min h_T at a tick %.5f m (%d ticks < 0)\n", st.min_h_T,
               st.ticks_negative);
   EXPECT_FALSE(st.collided);
+  // The contrast to SoundModeNeverEndsATickWithNegativeBarrier: on the same run the paper's
+  // law does end ticks with h_T < 0 (by a hair: the held blend steps outside).
+  EXPECT_GT(st.ticks_negative, 0);
 }
 
 TEST(ClosedLoop, BaselinesAgainstTheWall) {

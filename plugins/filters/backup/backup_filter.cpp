@@ -39,6 +39,12 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
         string("robust_backup_set", &P::robust_backup_set,
                "robust: check h_b on the nominal end state or (box) over the final box",
                {"nominal", "box"}),
+        string("horizon_end", &P::horizon_end,
+               "fixed: the trajectory lasts horizon_s; settled: it ends once the nominal "
+               "state has h_b >= settled_h_b (at most horizon_s)",
+               {"fixed", "settled"}),
+        number("settled_h_b", &P::settled_h_b, "", "horizon_end settled: h_b level that ends it",
+               between(0.0, 1.0)),
     };
     return tt;
   }();
@@ -80,6 +86,7 @@ void BackupFilter::init() {
   if (!(control_dt_ > 0)) throw std::runtime_error("backup filter: control_dt must be > 0");
   h_ = p_.step_s > 0 ? p_.step_s : control_dt_;
   sound_ = p_.mode == "sound";
+  settled_end_ = p_.horizon_end == "settled";
   const size_t n = pred_.n();
   icfg_.halfwidth.assign(n, 0.0);
   icfg_.max_force_n = unc_.max_force_n;
@@ -95,6 +102,15 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
   const double inflate = pred_.radius() + p_.hard_margin_m;
   const double duration = (v_hold ? t_hold : 0.0) + p_.horizon_s;
   pred_.integrate(x_hat, v_hold, t_hold, duration, h_, w.nom);
+  if (settled_end_) {
+    // The first step after the held part whose nominal state has settled ends the trajectory.
+    const size_t hold = v_hold ? steps_for(t_hold, h_) : 0;
+    for (size_t k = std::min(hold, w.nom.steps); k < w.nom.steps; ++k)
+      if (pred_.backup_set(w.nom.state(k)) >= p_.settled_h_b) {
+        w.nom.steps = k;
+        break;
+      }
+  }
   const size_t steps = w.nom.steps;
   Evaluation ev;
   w.h.assign(steps + 1, INFINITY);

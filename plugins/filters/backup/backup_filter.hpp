@@ -72,6 +72,22 @@
 //  bisection_steps        -     6        sound: halvings of lambda
 //  sound_tolerance_m      m     0.01     sound: accepted trajectories have h_T >= this
 //  robust_backup_set      -     "nominal" robust: "nominal" | "box", how h_b(phi_T) is checked
+//  horizon_end            -     "fixed"  "fixed": T = horizon_s (the paper) | "settled": the
+//                                        trajectory ends at the first step (after the held
+//                                        part) where the nominal state has h_b >= settled_h_b,
+//                                        at the latest at horizon_s (see below)
+//  settled_h_b            -     0.9      h_b level that counts as settled (stop_hover: speed
+//                                        <= 0.05 m/s, rates <= 6 deg/s, tilt <= 1.5 deg)
+//
+// horizon_end = "settled". With a fixed T every check covers T seconds, even from a state
+// that stops in a fraction of it, and the robust boxes keep growing after the nominal has
+// stopped (under the 1 N bound about 0.4 m per axis in the last second, open loop). Ending the
+// trajectory once the nominal has settled in the backup set is the same argument as a fixed
+// T (Prop. 1 needs h along the trajectory until it is in S_b, and S_b invariant; the tail of
+// a settled trajectory is settled at the same time, so the sound mode's invariant also
+// holds), with the same caveat: what happens after the end (drift under a force) is not
+// checked in either case. It shortens the robust tube at low speed, where a fixed T is most
+// conservative.
 // Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
 // the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
 // position boxes (robust) or points.
@@ -102,6 +118,8 @@ struct BackupParams {
   double sound_tolerance_m = 0.01;
   std::string robust_backup_set = "nominal";
   int interval_substeps = 3;
+  std::string horizon_end = "fixed";
+  double settled_h_b = 0.9;
 };
 
 // Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).
@@ -164,6 +182,7 @@ class BackupFilter {
   double control_dt_ = 0.01;
   double h_ = 0.01;
   bool sound_ = false;
+  bool settled_end_ = false;
   IntervalFlowConfig icfg_;
   Work scratch_, best_;
   int flows_ = 0;

@@ -174,14 +174,15 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
         seg[a] = seg_a.lower();
         seg[3 + a] = seg_a.upper();
       }
-      // 4. Scalar components (the vehicle's own step, see the header); they need no face bound.
+      // 5. Scalar components (the vehicle's own step, see the header), before the face bounds,
+      // which they make unnecessary.
       bool scalar_done[CAVERN_MAX_STATE];
       for (size_t i = 0; i < n; ++i) {
         I si;
         scalar_done[i] = f.scalar(i, X[i], E[i], u, hr, si);
         if (scalar_done[i]) Xn[i] = meet(Xn[i], si);
       }
-      // 5. Face bounds for self-dependent components (only f_i of each face box is needed).
+      // 4. Face bounds for self-dependent components (only f_i of each face box is needed).
       // The face box S is E with component i replaced; E is converted to the ABI once per
       // step and only component i is swapped in and back.
       bool have_ea = false;

@@ -42,6 +42,15 @@
 //     cheaper), else component i of dynamics_interval. A face is skipped when its f_i is
 //     not finite (with the whole f it was skipped when any component was; the same on an
 //     inclusion-isotone f, since S is inside E and f(E) was finite).
+//  5. Scalar components (the vehicle's optional scalar_component_step, plugin_abi.h): a
+//     component whose derivative depends on itself and the held u only is a scalar ODE,
+//     whose solutions keep their order, so the vehicle can bound the two end points'
+//     solutions with a higher-order step (quadrotor16: the rotor speeds, second-order Taylor
+//     with the Lagrange remainder over E'). The result is intersected with 2., and such a
+//     component needs no face bound (4. is skipped for it). In a braking transient the
+//     first-order bounds of 2. and 4. cost about h^2 |g'| |g| per step on the rotor speeds,
+//     which the thrust turns into position width; with the hook, 3 enclosure steps per 10 ms
+//     give narrower boxes than 4 did with face bounds (tests/filters/interval_component_test).
 // Every bound is computed with cavern::IntervalRaw (outward rounding) under ONE
 // cavern::RoundingGuard held for the whole flow; this file is compiled with -frounding-math.
 // The vehicle's dynamics_interval must be an inclusion-isotone interval extension of its f
@@ -77,7 +86,7 @@ struct IntervalFlowConfig {
   // Enclosure steps per nominal step (same held u). The first-order a priori box costs
   // about h^2 |f| |df/dx| per step on fast states (rotor speeds in a transient), so a finer
   // enclosure step is much tighter; cost grows linearly.
-  int substeps = 1;
+  int substeps = 1;  // the backup filter's default is 3 (interval_substeps)
 };
 
 struct IntervalFlow {
