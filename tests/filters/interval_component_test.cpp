@@ -315,7 +315,8 @@ int check_rotor_steps(StepFn step, int cases, unsigned seed, double* mean_excess
     const double b = a + width;
     const double h = 0.001 + 0.009 * unit(rng);
     const double mids[2] = {a + width * unit(rng), a + width * unit(rng)};
-    const RotorRef ra = rotor_reference(p, a, u[i - 12], h), rb = rotor_reference(p, b, u[i - 12], h);
+    const RotorRef ra = rotor_reference(p, a, u[i - 12], h),
+                   rb = rotor_reference(p, b, u[i - 12], h);
     const long double rlo = std::min(ra.lo, rb.lo), rhi = std::max(ra.hi, rb.hi);
     const double pad = 1e-6 * static_cast<double>(rhi - rlo) + 1e-9 * static_cast<double>(rhi);
     IntervalRaw out;
@@ -340,9 +341,8 @@ TEST(ScalarComponentStep, QuadrotorRotorStepEnclosesTheExactFlowAndBeatsFirstOrd
   double hook = 0, first = 0;
   const int esc = check_rotor_steps(
       [](const plugins::Quadrotor16Model& m, size_t i, const IntervalRaw& x0,
-         const IntervalRaw& range, const double* u, double h, IntervalRaw& out) {
-        return m.scalar_component_step(i, x0, range, u, h, out);
-      },
+         const IntervalRaw& range, const double* u, double h,
+         IntervalRaw& out) { return m.scalar_component_step(i, x0, range, u, h, out); },
       600, 21, &hook);
   EXPECT_EQ(esc, 0);
   // The interval flow's generic step on the same inputs: x0 + h f_i(range).
@@ -357,8 +357,8 @@ TEST(ScalarComponentStep, QuadrotorRotorStepEnclosesTheExactFlowAndBeatsFirstOrd
       },
       600, 21, &first);
   EXPECT_EQ(esc_first, 0);
-  std::printf("rotor step, mean width beyond the exact one: %.4f rad/s (first order: %.4f)\n",
-              hook, first);
+  std::printf("rotor step, mean width beyond the exact one: %.4f rad/s (first order: %.4f)\n", hook,
+              first);
   EXPECT_LT(hook, first / 4);
 }
 
@@ -429,9 +429,10 @@ TEST(ScalarComponentStep, FlowUsesItForTheRotorsAndIsTighter) {
       EXPECT_LE(a.point_box[k + 3 + ax] - a.point_box[k + ax],
                 b.point_box[k + 3 + ax] - b.point_box[k + ax])
           << "axis " << ax << ", " << subs << " substeps";
-    std::printf("braking from 5 m/s, %d substeps: final x width %.3f m with the hook, %.3f m "
-                "with face bounds\n",
-                subs, a.point_box[k + 3] - a.point_box[k], b.point_box[k + 3] - b.point_box[k]);
+    std::printf(
+        "braking from 5 m/s, %d substeps: final x width %.3f m with the hook, %.3f m "
+        "with face bounds\n",
+        subs, a.point_box[k + 3] - a.point_box[k], b.point_box[k + 3] - b.point_box[k]);
   }
 }
 

@@ -168,8 +168,8 @@ TEST(IntervalFlow, Quadrotor16BrakingWithRotorWidthEncloses) {
   const int esc = run_sampling(q, bk, plant.x(), 1.5, 0.01,
                                {0.05, 0.05, 0.5 * deg, 1.0 * deg, 1e-3, 1.0, 3}, 500, 6, hw);
   EXPECT_EQ(esc, 0);
-  std::printf("quadrotor16 braking, T=1.5 s: final position half-widths %.3f %.3f %.3f m\n",
-              hw[0], hw[1], hw[2]);
+  std::printf("quadrotor16 braking, T=1.5 s: final position half-widths %.3f %.3f %.3f m\n", hw[0],
+              hw[1], hw[2]);
 }
 
 TEST(IntervalFlow, Quadrotor16ZeroWidthStillEncloses) {

@@ -134,9 +134,8 @@ typedef struct cavern_vehicle_vtable {
 
 /* Nonzero when the vtable pointed to by vt (of struct type TYPE) is large enough to hold
  * MEMBER and MEMBER is not NULL. */
-#define CAVERN_VTABLE_HAS(vt, TYPE, MEMBER)                                    \
-  ((vt)->vtable_size >= offsetof(TYPE, MEMBER) + sizeof(((TYPE*)0)->MEMBER) && \
-   (vt)->MEMBER != NULL)
+#define CAVERN_VTABLE_HAS(vt, TYPE, MEMBER) \
+  ((vt)->vtable_size >= offsetof(TYPE, MEMBER) + sizeof(((TYPE*)0)->MEMBER) && (vt)->MEMBER != NULL)
 
 /* ---------------------------------------------------------------- backup */
 

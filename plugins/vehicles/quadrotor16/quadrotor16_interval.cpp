@@ -33,7 +33,8 @@ bool Quadrotor16Model::scalar_component_step(size_t i, const IntervalRaw& x0,
   if (i < static_cast<size_t>(kOmega1) || i >= static_cast<size_t>(kOmega1 + 4)) return false;
   const double v = u[i - kOmega1];
   const IntervalRaw hh(h);
-  const IntervalRaw second = hh * hh / 2.0 * (rotor_rate_slope(range) * rotor_rate(range, sq(range), v));
+  const IntervalRaw second =
+      hh * hh / 2.0 * (rotor_rate_slope(range) * rotor_rate(range, sq(range), v));
   auto end = [&](double w) {
     const IntervalRaw wi(w);
     return wi + hh * rotor_rate(wi, sq(wi), v) + second;

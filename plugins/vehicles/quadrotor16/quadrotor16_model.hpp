@@ -407,10 +407,9 @@ class Quadrotor16Model {
 
   cavern_vehicle_info info() const {
     static const char* const kStateNames[kMaxStateDim] = {
-        "x",      "y",      "z",      "vx",     "vy", "vz", "roll", "pitch", "yaw", "wx",
-        "wy",     "wz",     "omega1", "omega2", "omega3", "omega4", "ix", "iy", "iz"};
-    static const char* const kInputNames[kMaxInputDim] = {"v1", "v2", "v3", "v4",
-                                                          "ex", "ey", "ez"};
+        "x",  "y",  "z",      "vx",     "vy",     "vz",     "roll", "pitch", "yaw", "wx",
+        "wy", "wz", "omega1", "omega2", "omega3", "omega4", "ix",   "iy",    "iz"};
+    static const char* const kInputNames[kMaxInputDim] = {"v1", "v2", "v3", "v4", "ex", "ey", "ez"};
     cavern_vehicle_info i{};
     i.state_dim = static_cast<uint32_t>(state_dim());
     i.input_dim = static_cast<uint32_t>(input_dim());
