@@ -52,25 +52,36 @@ TEST(PluginLoader, AcceptsAWellFormedLibrary) {
   EXPECT_EQ(lib->kind(), CAVERN_KIND_FILTER);
 }
 
+// An older-ABI fixture vehicle (a 6-state double integrator): loaded (the library must be
+// accepted as a vehicle) and instantiated; the instance keeps the library mapped.
+PluginInstance load_fixture_vehicle(const std::string& name) {
+  std::string why;
+  auto lib = open_plugin(fixture(name), &why);
+  EXPECT_TRUE(lib.has_value()) << why;
+  if (lib) {
+    EXPECT_EQ(lib->kind(), CAVERN_KIND_VEHICLE);
+  }
+  PluginRegistry reg({CAVERN_FIXTURE_DIR});
+  return reg.create(CAVERN_KIND_VEHICLE, name, Json::object(), nullptr, "s.json", "/vehicle");
+}
+const cavern_interval fixture_box[6] = {{0, 1}, {2, 3}, {4, 5}, {-1, 1}, {-2, 2}, {-3, 3}};
+const cavern_interval fixture_force[3] = {};
+const double fixture_u[4] = {0.5, 0.25, 0.125, 0};
+
 // A vehicle built before dynamics_interval_component was appended to the vtable: accepted,
 // and the SDK's VehicleRef treats the member as absent (it does not read past vtable_size)
 // and falls back to the whole interval f.
 TEST(PluginLoader, AcceptsAnOlderVehicleVtableWithoutTheAppendedMembers) {
-  std::string why;
-  auto lib = open_plugin(fixture("old_vehicle"), &why);
-  ASSERT_TRUE(lib.has_value()) << why;
-  EXPECT_EQ(lib->kind(), CAVERN_KIND_VEHICLE);
-  PluginRegistry reg({CAVERN_FIXTURE_DIR});
-  PluginInstance inst =
-      reg.create(CAVERN_KIND_VEHICLE, "old_vehicle", Json::object(), nullptr, "s.json", "/vehicle");
+  PluginInstance inst = load_fixture_vehicle("old_vehicle");
   const auto* vt = inst.vtable<cavern_vehicle_vtable>();
   EXPECT_EQ(vt->vtable_size, CAVERN_VEHICLE_VTABLE_SIZE_1_0);
   EXPECT_FALSE(CAVERN_VTABLE_HAS(vt, cavern_vehicle_vtable, dynamics_interval_component));
   VehicleRef v(cavern_vehicle_ref{inst.self(), vt});
   EXPECT_FALSE(v.has_dynamics_interval_component());
   EXPECT_FALSE(v.has_scalar_component_step());
-  cavern_interval x[6] = {{0, 1}, {2, 3}, {4, 5}, {-1, 1}, {-2, 2}, {-3, 3}}, d[3] = {};
-  const double u[4] = {0.5, 0.25, 0.125, 0};
+  const cavern_interval* x = fixture_box;
+  const cavern_interval* d = fixture_force;
+  const double* u = fixture_u;
   cavern_interval c{};
   v.dynamics_interval_component(1, x, u, d, &c);  // = x[4]
   EXPECT_EQ(c.lo, -2);
@@ -83,12 +94,7 @@ TEST(PluginLoader, AcceptsAnOlderVehicleVtableWithoutTheAppendedMembers) {
 
 // A vehicle of ABI 1.1: dynamics_interval_component but not scalar_component_step.
 TEST(PluginLoader, AcceptsTheVehicleVtableOf1_1WithTheComponentHookOnly) {
-  std::string why;
-  auto lib = open_plugin(fixture("vehicle_1_1"), &why);
-  ASSERT_TRUE(lib.has_value()) << why;
-  PluginRegistry reg({CAVERN_FIXTURE_DIR});
-  PluginInstance inst =
-      reg.create(CAVERN_KIND_VEHICLE, "vehicle_1_1", Json::object(), nullptr, "s.json", "/vehicle");
+  PluginInstance inst = load_fixture_vehicle("vehicle_1_1");
   const auto* vt = inst.vtable<cavern_vehicle_vtable>();
   EXPECT_EQ(vt->vtable_size, CAVERN_VEHICLE_VTABLE_SIZE_1_1);
   EXPECT_TRUE(CAVERN_VTABLE_HAS(vt, cavern_vehicle_vtable, dynamics_interval_component));
@@ -96,14 +102,14 @@ TEST(PluginLoader, AcceptsTheVehicleVtableOf1_1WithTheComponentHookOnly) {
   VehicleRef v(cavern_vehicle_ref{inst.self(), vt});
   EXPECT_TRUE(v.has_dynamics_interval_component());
   EXPECT_FALSE(v.has_scalar_component_step());
-  cavern_interval x[6] = {{0, 1}, {2, 3}, {4, 5}, {-1, 1}, {-2, 2}, {-3, 3}}, d[3] = {};
-  const double u[4] = {0.5, 0.25, 0.125, 0};
+  const cavern_interval* x = fixture_box;
   cavern_interval c{};
-  v.dynamics_interval_component(2, x, u, d, &c);  // = x[5], through the plugin's hook
+  v.dynamics_interval_component(2, x, fixture_u, fixture_force,
+                                &c);  // = x[5], through the plugin's hook
   EXPECT_EQ(c.lo, -3);
   EXPECT_EQ(c.hi, 3);
   cavern_interval out{7, 7};
-  EXPECT_FALSE(v.scalar_component_step(3, x[3], x[3], u, 0.01, &out));
+  EXPECT_FALSE(v.scalar_component_step(3, x[3], x[3], fixture_u, 0.01, &out));
   EXPECT_EQ(out.lo, 7);  // untouched
 }
 

@@ -3,6 +3,7 @@
 // and copies happen there, the nominal trajectory is computed before by the caller.
 #include "interval_flow.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace cavern::filters {
@@ -86,8 +87,7 @@ void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
 
   RoundingGuard guard;  // one per flow
   Evaluator f{pred.vehicle(), n, {}, 0};
-  for (size_t i = 0; i < n; ++i)
-    f.is_scalar[i] = pred.vehicle().has_scalar_component_step() ? -1 : 0;
+  std::fill_n(f.is_scalar, n, pred.vehicle().has_scalar_component_step() ? -1 : 0);
   const I dbox(-cfg.max_force_n, cfg.max_force_n);
   for (auto& di : f.d) di = to_abi(dbox);
   const int subs = std::max(1, cfg.substeps);
