@@ -8,7 +8,7 @@ set(_interval_srcs ${_f}/backup/interval_flow.cpp ${_v}/quadrotor16/quadrotor16_
 
 cavern_add_test(NAME filters_test
   SOURCES interval_flow_test.cpp blend_test.cpp geofence_test.cpp cbf_qp_test.cpp
-          closed_loop_test.cpp ${_filter_srcs}
+          closed_loop_test.cpp sampled_tube_test.cpp ${_filter_srcs}
   INTERVAL_SOURCES interval_component_test.cpp ${_interval_srcs}
   LABELS filters)
 

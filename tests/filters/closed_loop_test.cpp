@@ -198,6 +198,30 @@ TEST(ClosedLoop, SettledHorizonRobustIsSafeAndLessConservative) {
   EXPECT_FALSE(ss.collided);
 }
 
+// The sampled closed-loop tube under the same 1 N push: no collision, at least 0.2 m, and
+// much nearer the wall than the open-loop interval tube lets the vehicle get. (A push held
+// for the whole run drifts it into the wall at ~0.7 m/s, tube or not: stop_hover without
+// integral action cannot hold a hover under a constant force, see above.)
+TEST(ClosedLoop, SampledTubeIsSafeAndLessConservative) {
+  RunStats st[2];
+  for (int i = 0; i < 2; ++i) {
+    QuadOwned q;
+    StopHoverOwned bk;
+    filters::BackupParams p;
+    p.robust = true;
+    p.tube = i == 0 ? "interval" : "sampled";
+    filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+    st[i] = fly(f, q, 8.0, 1.0, 2.0);
+  }
+  std::printf(
+      "robust, 1 N towards the wall for 2 s: min clearance %.3f m (interval) vs %.3f m "
+      "(sampled), max speed %.2f vs %.2f m/s\n",
+      st[0].min_clearance, st[1].min_clearance, st[0].max_speed, st[1].max_speed);
+  EXPECT_FALSE(st[1].collided);
+  EXPECT_GT(st[1].min_clearance, 0.2);
+  EXPECT_LT(st[1].min_clearance, st[0].min_clearance - 0.3);
+}
+
 TEST(ClosedLoop, PaperModeBarrierAtTicks) {
   // Records how low the paper's law lets h_T go at a tick.
   QuadOwned q;

@@ -45,6 +45,10 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
                {"fixed", "settled"}),
         number("settled_h_b", &P::settled_h_b, "", "horizon_end settled: h_b level that ends it",
                between(0.0, 1.0)),
+        string("tube", &P::tube,
+               "robust: interval (rigorous, open loop) or sampled (closed-loop runs from 8 "
+               "disturbance and estimate corners; a heuristic, not an enclosure)",
+               {"interval", "sampled"}),
     };
     return tt;
   }();
@@ -92,6 +96,75 @@ void BackupFilter::init() {
   icfg_.max_force_n = unc_.max_force_n;
   icfg_.faces = pred_.self_dependent(p_.horizon_s + control_dt_);
   icfg_.substeps = p_.interval_substeps;
+  sampled_ = p_.robust && p_.tube == "sampled";
+  if (sampled_) {
+    const std::vector<double> drift = pred_.drift_directions(std::min(0.5, p_.horizon_s), h_);
+    double scale = 0;
+    for (double g : drift) scale = std::max(scale, std::fabs(g));
+    corner_force_.assign(8 * 3, 0.0);
+    corner_sign_.assign(8 * n, 0.0);
+    for (int c = 0; c < 8; ++c) {
+      const double s[3] = {(c & 1) ? 1.0 : -1.0, (c & 2) ? 1.0 : -1.0, (c & 4) ? 1.0 : -1.0};
+      for (int a = 0; a < 3; ++a) corner_force_[c * 3 + a] = s[a] * unc_.max_force_n;
+      for (size_t i = 0; i < n; ++i) {
+        const double* g = &drift[i * 3];
+        const double along = s[0] * g[0] + s[1] * g[1] + s[2] * g[2];
+        if (pred_.roles()[i] != StateRole::kPosition && std::fabs(along) > 1e-6 * scale)
+          corner_sign_[c * n + i] = along > 0 ? 1.0 : -1.0;
+      }
+    }
+  }
+}
+
+void BackupFilter::sampled_tube(const double* x_hat, const double* v_hold, double t_hold,
+                                Work& w) const {
+  const size_t n = pred_.n(), steps = w.nom.steps;
+  const double dur = static_cast<double>(steps) * h_;
+  w.samples.resize(8);
+  double x0[CAVERN_MAX_STATE];
+  for (int c = 0; c < 8; ++c) {
+    for (size_t i = 0; i < n; ++i) x0[i] = x_hat[i] + corner_sign_[c * n + i] * icfg_.halfwidth[i];
+    pred_.integrate(x0, v_hold, t_hold, dur, h_, w.samples[c], &corner_force_[c * 3]);
+  }
+  IntervalFlow& f = w.ivl;
+  f.point_box.assign((steps + 1) * 6, 0.0);
+  f.seg_box.assign(steps * 6, 0.0);
+  f.steps = steps;
+  double h_b = pred_.backup_set(w.nom.final_state());
+  const double pos = unc_.position_m;
+  for (size_t k = 0; k <= steps; ++k) {
+    double* b = &f.point_box[k * 6];
+    for (int a = 0; a < 3; ++a) b[a] = b[3 + a] = w.nom.state(k)[a];
+    for (const auto& s : w.samples)
+      for (int a = 0; a < 3; ++a) {
+        b[a] = std::min(b[a], s.state(k)[a]);
+        b[3 + a] = std::max(b[3 + a], s.state(k)[a]);
+      }
+    for (int a = 0; a < 3; ++a) {
+      b[a] -= pos;
+      b[3 + a] += pos;
+    }
+  }
+  for (size_t k = 0; k < steps; ++k) {
+    double pad[3] = {0, 0, 0};
+    auto grow = [&](const NominalTrajectory& t) {
+      for (int a = 0; a < 3; ++a)
+        pad[a] = std::max(pad[a], h_ * std::fabs(t.state(k + 1)[3 + a] - t.state(k)[3 + a]) / 8);
+    };
+    grow(w.nom);
+    for (const auto& s : w.samples) grow(s);
+    const double* b0 = &f.point_box[k * 6];
+    const double* b1 = &f.point_box[(k + 1) * 6];
+    double* sb = &f.seg_box[k * 6];
+    for (int a = 0; a < 3; ++a) {
+      sb[a] = std::min(b0[a], b1[a]) - pad[a];
+      sb[3 + a] = std::max(b0[3 + a], b1[3 + a]) + pad[a];
+    }
+  }
+  for (const auto& s : w.samples) h_b = std::min(h_b, pred_.backup_set(s.final_state()));
+  f.h_b_lower = h_b;
+  f.h_b_provided = true;
+  f.ok = true;
 }
 
 BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const double* v_hold,
@@ -145,7 +218,10 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
       }
       icfg_.halfwidth[i] = b;
     }
-    integrate_interval(pred_, w.nom, x_hat, icfg_, w.ivl);
+    if (sampled_)
+      sampled_tube(x_hat, v_hold, t_hold, w);
+    else
+      integrate_interval(pred_, w.nom, x_hat, icfg_, w.ivl);
     ev.ok = w.ivl.ok;
     if (ev.ok) {
       // Segment boxes, chunked (see the header): a chunk's hull distance is a lower bound of

@@ -78,6 +78,29 @@
 //                                        at the latest at horizon_s (see below)
 //  settled_h_b            -     0.9      h_b level that counts as settled (stop_hover: speed
 //                                        <= 0.05 m/s, rates <= 6 deg/s, tilt <= 1.5 deg)
+//  tube                   -     "interval" robust: "interval" (the rigorous open-loop
+//                                        enclosure) | "sampled" (closed-loop corner runs, a
+//                                        heuristic: see below)
+//
+// tube = "sampled" (robust only). The paper's interval tube is open loop: the controller is
+// fed the nominal state, so nothing rejects the disturbance and the boxes grow like
+// (F/m) t^2 / 2 (about +-1.3 m after 1.5 s under 1 N on quadrotor16), wider than a 3 m cave.
+// The sampled tube keeps the feedback: besides the nominal run it integrates 8 closed-loop
+// runs of the prediction model, one per corner s of {-1, 1}^3, each under the constant force
+// s * max_force_n and from x_hat plus the estimate-box corner that drifts the same way (the
+// sign of each component's offset is that of s . (its closed-loop position drift after
+// 0.5 s from hover), found once by finite differences; components with no drift keep 0).
+// The position box at t_k is the hull of the 9 runs' positions grown by position_m (the
+// dynamics do not depend on the position), over a segment the hull of its two end boxes
+// grown by h |dv| / 8 (the chord-to-arc gap of a step with bounded acceleration). h_b as
+// with the interval tube: the nominal end state's (robust_backup_set = "nominal"), or the
+// least over the 9 end states ("box"; under a constant corner force of sqrt(3) N,
+// quadrotor16's velocity loop without integral action settles at ~0.7 m/s, outside
+// stop_hover's 0.5 m/s S_b). This is NOT an enclosure: a disturbance that changes
+// sign in step with the loop, or an initial state off the corners, can leave it. It is the
+// sampling-based alternative §III mentions, measured (tests/filters/sampled_tube_test.cpp:
+// random piecewise-constant forces and initial states inside the bounds, and the
+// escapes), and checked by the ground truth in the campaigns.
 //
 // horizon_end = "settled". With a fixed T every check covers T seconds, even from a state
 // that stops in a fraction of it, and the robust boxes keep growing after the nominal has
@@ -120,6 +143,7 @@ struct BackupParams {
   int interval_substeps = 3;
   std::string horizon_end = "fixed";
   double settled_h_b = 0.9;
+  std::string tube = "interval";
 };
 
 // Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).
@@ -171,9 +195,12 @@ class BackupFilter {
     IntervalFlow ivl;
     std::vector<double> h;  // per sample point (nominal) or point box (robust)
     std::vector<std::pair<double, size_t>> chunks;  // robust: (hull h, first step)
+    std::vector<NominalTrajectory> samples;          // tube = sampled: the corner runs
     Evaluation ev;
   };
   void init();
+  // tube = sampled: fills w.ivl (boxes, h_b over the runs) from the corner runs.
+  void sampled_tube(const double* x_hat, const double* v_hold, double t_hold, Work& w) const;
   void write_traj(cavern_filter_output& out) const;
 
   Params p_;
@@ -183,7 +210,11 @@ class BackupFilter {
   double h_ = 0.01;
   bool sound_ = false;
   bool settled_end_ = false;
+  bool sampled_ = false;
   IntervalFlowConfig icfg_;
+  // tube = sampled: per corner c (8), the disturbance corner (3) and the sign (-1, 0, 1) of
+  // each state component's initial offset (n).
+  std::vector<double> corner_force_, corner_sign_;
   Work scratch_, best_;
   int flows_ = 0;
   long tick_ = 0;

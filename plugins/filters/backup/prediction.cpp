@@ -101,7 +101,7 @@ std::vector<bool> Predictor::self_dependent(double horizon) const {
 }
 
 void Predictor::integrate(const double* x0, const double* v_hold, double t_hold, double duration,
-                          double h, NominalTrajectory& out) const {
+                          double h, NominalTrajectory& out, const double* force) const {
   const size_t n = veh_.n(), m = veh_.m();
   const size_t steps = steps_for(duration, h);
   const size_t hold = v_hold ? steps_for(t_hold, h) : 0;
@@ -114,6 +114,7 @@ void Predictor::integrate(const double* x0, const double* v_hold, double t_hold,
   out.v.resize(steps * 4);
   std::copy(x0, x0 + n, out.x.begin());
   static constexpr double kZero[3] = {0, 0, 0};
+  const double* d = force ? force : kZero;
   double k1[CAVERN_MAX_STATE], k2[CAVERN_MAX_STATE], k3[CAVERN_MAX_STATE], k4[CAVERN_MAX_STATE],
       xs[CAVERN_MAX_STATE];
   for (size_t k = 0; k < steps; ++k) {
@@ -127,16 +128,37 @@ void Predictor::integrate(const double* x0, const double* v_hold, double t_hold,
       backup_velocity(x, v);
     }
     veh_.controller(x, v, u);
-    veh_.dynamics(x, u, kZero, k1);
+    veh_.dynamics(x, u, d, k1);
     for (size_t i = 0; i < n; ++i) xs[i] = x[i] + 0.5 * h * k1[i];
-    veh_.dynamics(xs, u, kZero, k2);
+    veh_.dynamics(xs, u, d, k2);
     for (size_t i = 0; i < n; ++i) xs[i] = x[i] + 0.5 * h * k2[i];
-    veh_.dynamics(xs, u, kZero, k3);
+    veh_.dynamics(xs, u, d, k3);
     for (size_t i = 0; i < n; ++i) xs[i] = x[i] + h * k3[i];
-    veh_.dynamics(xs, u, kZero, k4);
+    veh_.dynamics(xs, u, d, k4);
     for (size_t i = 0; i < n; ++i) xn[i] = x[i] + h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
     veh_.normalize(xn);
   }
+}
+
+std::vector<double> Predictor::drift_directions(double tau, double h) const {
+  const size_t n = veh_.n();
+  std::vector<double> x0(n);
+  const double origin[3] = {0, 0, 0};
+  veh_.hover_state(origin, 0.0, x0.data());
+  NominalTrajectory ref, pert;
+  integrate(x0.data(), nullptr, 0.0, tau, h, ref);
+  std::vector<double> out(n * 3, 0.0);
+  for (size_t i = 0; i < n; ++i) {
+    std::vector<double> x1 = x0;
+    const double eps = 1e-4 * std::max(1.0, std::fabs(x0[i]));
+    x1[i] += eps;
+    integrate(x1.data(), nullptr, 0.0, tau, h, pert);
+    for (int a = 0; a < 3; ++a) {
+      const double g = (pert.final_state()[a] - ref.final_state()[a]) / eps;
+      out[i * 3 + a] = std::isfinite(g) ? g : 0.0;
+    }
+  }
+  return out;
 }
 
 }  // namespace cavern::filters
