@@ -1,6 +1,7 @@
 // CPU per filter call (thread CPU time; median and p99, microseconds, and as fractions of a 100 Hz
 // and a 500 Hz control period) for the backup filter (nominal / robust, paper / sound law, at T =
-// 1, 1.5 and 2 s; robust with horizon_end settled at T <= 1.5 s), cbf_qp, gatekeeper and
+// 1, 1.5 and 2 s; robust with horizon_end settled at T <= 1.5 s; robust with the sampled
+// closed-loop tube at T = 1.5 s), cbf_qp, gatekeeper and
 // geofence. `cavern bench filters` runs this executable
 // (build/bin/cavern_bench_filters); single thread.
 //
@@ -97,9 +98,11 @@ void measure(benchmark::State& state, F& filter) {
   state.counters["p99_of_500Hz"] = p99 / 2000.0;
 }
 
-void BM_Backup(benchmark::State& state, bool robust, bool sound, double T, bool settled = false) {
+void BM_Backup(benchmark::State& state, bool robust, bool sound, double T, bool settled = false,
+               const char* tube = "interval") {
   filters::BackupParams p;
   p.robust = robust;
+  p.tube = tube;
   p.mode = sound ? "sound" : "paper";
   p.horizon_s = T;
   if (settled) p.horizon_end = "settled";
@@ -131,6 +134,7 @@ BENCHMARK_CAPTURE(BM_Backup, robust_T1, true, false, 1.0);
 BENCHMARK_CAPTURE(BM_Backup, robust_T1_5, true, false, 1.5);
 BENCHMARK_CAPTURE(BM_Backup, robust_T2, true, false, 2.0);
 BENCHMARK_CAPTURE(BM_Backup, robust_settled_T1_5, true, false, 1.5, true);
+BENCHMARK_CAPTURE(BM_Backup, robust_sampled_T1_5, true, false, 1.5, false, "sampled");
 BENCHMARK_CAPTURE(BM_Backup, sound_nominal_T1_5, false, true, 1.5);
 BENCHMARK_CAPTURE(BM_Backup, sound_robust_T1_5, true, true, 1.5);
 BENCHMARK(BM_CbfQp);
