@@ -254,9 +254,19 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   bool planner_done = false;
 
   // Trajectory buffer for filters that report one.
+  // Streamed into the run folder (which is renamed only when complete): a long run's file
+  // is large (0.76 GB for 40 min of paper_cave), and an in-memory buffer that doubles would
+  // stall the loop while it copies.
   std::vector<cavern_traj_sample> traj(512);
-  std::ostringstream traj_csv;
-  traj_csv << "tick,t,k,ts,x,y,z,lo_x,lo_y,lo_z,hi_x,hi_y,hi_z,h\n";
+  const bool write_traj = sc.output.traj_every > 0 && !filters.empty();
+  const fs::path traj_path = work_dir / "filter" / "trajectories.csv";
+  std::ofstream traj_csv;
+  if (write_traj) {
+    fs::create_directories(work_dir / "filter");
+    traj_csv.open(traj_path, std::ios::binary);
+    if (!traj_csv) throw RuntimeError(located(traj_path.string(), "", "cannot create file"));
+    traj_csv << "tick,t,k,ts,x,y,z,lo_x,lo_y,lo_z,hi_x,hi_y,hi_z,h\n";
+  }
 
   // ---- metrics
   long faults = 0;
@@ -390,8 +400,9 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       double c1 = process_cpu_s();
       cpu_planner += c1 - c0;
 
-      // filter chain
-      const auto f0 = std::chrono::steady_clock::now();
+      // filter chain: wall and CPU time inside the filters' calls only (not the harness's
+      // bookkeeping, nor the trajectory output)
+      double chain_us = 0, chain_cpu = 0, traj_cpu = 0;
       std::copy(v_des, v_des + 4, v_cmd);
       h_T = kNaN;
       lambda = kNaN;
@@ -407,7 +418,12 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
         fout.backup_active = -1;
         fout.traj = want_traj ? traj.data() : nullptr;
         fout.traj_capacity = want_traj ? static_cast<uint32_t>(traj.size()) : 0;
+        const double p0 = process_cpu_s();
+        const auto w0 = std::chrono::steady_clock::now();
         const int rc = fvt->filter(filters[fi].self(), &fin, &fout);
+        const auto w1 = std::chrono::steady_clock::now();
+        chain_cpu += process_cpu_s() - p0;
+        chain_us += std::chrono::duration<double, std::micro>(w1 - w0).count();
         const bool bad_diag = (!std::isnan(fout.h_T) && !std::isfinite(fout.h_T)) ||
                               (!std::isnan(fout.lambda) && !std::isfinite(fout.lambda));
         if (rc != 0 || !all_finite(fout.v_safe, 4) || bad_diag) {
@@ -425,6 +441,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
           lambda = std::isnan(lambda) ? fout.lambda : std::min(lambda, fout.lambda);
         if (fout.backup_active >= 0) backup_active = std::max(backup_active, fout.backup_active);
         if (want_traj && fout.traj_count > 0) {
+          const double q0 = process_cpu_s();
           for (uint32_t k = 0; k < std::min(fout.traj_count, fout.traj_capacity); ++k) {
             const auto& s = traj[k];
             traj_csv << tick << ',' << format_double(t) << ',' << k << ',' << format_double(s.t);
@@ -433,13 +450,14 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
               traj_csv << ',' << format_double(v);
             traj_csv << '\n';
           }
+          traj_cpu += process_cpu_s() - q0;
         }
       }
-      const double us =
-          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - f0).count();
-      filter_us.push_back(us);
-      timing_csv << format_double(t) << ',' << format_double(std::round(us * 1000) / 1000) << '\n';
-      cpu_filters += process_cpu_s() - c1;
+      filter_us.push_back(chain_us);
+      timing_csv << format_double(t) << ',' << format_double(std::round(chain_us * 1000) / 1000)
+                 << '\n';
+      cpu_filters += chain_cpu;
+      cpu_io += traj_cpu;
       if (std::isfinite(h_T))
         min_barrier = std::isnan(min_barrier) ? h_T : std::min(min_barrier, h_T);
       if (std::isfinite(lambda)) {
@@ -541,9 +559,9 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
     Json r = sc.resolved();
     write_file_atomic((work_dir / "scenario.json").string(), r.dump(2) + "\n");
   }
-  if (sc.output.traj_every > 0 && !filters.empty()) {
-    fs::create_directories(work_dir / "filter");
-    write_file_atomic((work_dir / "filter" / "trajectories.csv").string(), traj_csv.str());
+  if (write_traj) {
+    traj_csv.close();
+    if (!traj_csv) throw RuntimeError(located(traj_path.string(), "", "write failed"));
   }
   cpu_io += process_cpu_s() - io0;
 
