@@ -69,6 +69,36 @@ TEST(Frontiers, FreeCubeOnAnOccupiedFloor) {
   EXPECT_EQ(packed(f.cells()), full);
 }
 
+// horizontal frontiers: on the same block, the top layer's cells are frontiers only through
+// their sides (their unknown neighbour above no longer counts), the side cells still are.
+TEST(Frontiers, HorizontalOnlyIgnoresUnknownAboveAndBelow) {
+  OctoMapper m(map_params());
+  for (int x = 0; x < 5; ++x)
+    for (int y = 0; y < 5; ++y)
+      for (int z = 0; z < 5; ++z) m.set_cell({x, y, z}, CellState::Free);  // no floor: unknown below
+  Frontiers faces, hz(true);
+  const auto changed = m.take_changed();
+  faces.update(m, changed);
+  hz.update(m, changed);
+  std::set<uint64_t> expect_faces, expect_hz;
+  for (int x = 0; x < 5; ++x)
+    for (int y = 0; y < 5; ++y)
+      for (int z = 0; z < 5; ++z) {
+        const bool side = x == 0 || x == 4 || y == 0 || y == 4;
+        if (side || z == 0 || z == 4) expect_faces.insert(pack({x, y, z}));
+        if (side) expect_hz.insert(pack({x, y, z}));
+      }
+  EXPECT_EQ(packed(faces.cells()), expect_faces);
+  EXPECT_EQ(packed(hz.cells()), expect_hz);
+  EXPECT_EQ(expect_hz.size(), 125u - 45u);
+  EXPECT_TRUE(faces.contains({2, 2, 4}));
+  EXPECT_FALSE(hz.contains({2, 2, 4}));
+  EXPECT_FALSE(hz.contains({2, 2, 0}));
+  EXPECT_TRUE(hz.contains({0, 2, 2}));
+  EXPECT_TRUE(Frontiers::is_frontier(m, {2, 2, 4}));
+  EXPECT_FALSE(Frontiers::is_frontier(m, {2, 2, 4}, true));
+}
+
 TEST(Frontiers, ClustersSeparateRegions) {
   OctoMapper m(map_params());
   for (int x = 0; x < 3; ++x)

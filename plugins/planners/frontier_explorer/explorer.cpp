@@ -54,7 +54,8 @@ bool path_blocked(const OccupancyQuery& q, const std::vector<SplineSample>& samp
   return false;
 }
 
-Explorer::Explorer(const ExplorerParams& p) : p_(p), map_(std::make_unique<OctoMapper>(p.map)) {}
+Explorer::Explorer(const ExplorerParams& p)
+    : p_(p), map_(std::make_unique<OctoMapper>(p.map)), frontiers_(p.horizontal_frontiers) {}
 Explorer::~Explorer() = default;
 
 bool Explorer::blacklisted(const Vec3& c) const {

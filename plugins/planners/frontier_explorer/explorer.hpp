@@ -39,6 +39,7 @@ struct ExplorerParams {
   double tight_clearance_margin_m = 0.0;  // 0 = off; else < clearance_margin_m (astar.hpp)
   double tight_cost = 3.0;
   double goal_tolerance_m = 0.6;  // A* goal: a traversable cell this close to the target
+  bool horizontal_frontiers = false;  // frontiers.hpp: only horizontal unknown neighbours count
   double carrot_distance_m = 2.0;
   double carrot_max_chord_m = 0.15;  // carrot pulled back so the line to it hugs the spline
   double max_speed_mps = 5.0;

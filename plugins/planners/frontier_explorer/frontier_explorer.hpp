@@ -31,6 +31,9 @@
 //   goal_tolerance_m      [m]    >= 0, default 0.6: A* reaches a target at any traversable cell
 //                                this close to it (unknown cells allowed within + 0.2 m); a
 //                                target with none is given up as goal_infeasible
+//   frontier_neighbours          "faces" | "horizontal", default "faces" (the paper: any unknown
+//                                face neighbour); "horizontal": only the 4 horizontal ones, so
+//                                floor and ceiling gaps the fan leaves unseen are not targets
 //   carrot_distance_m     [m]    > 0, default 2
 //   carrot_max_chord_m    [m]    >= 0, default 0.15: the carrot is pulled back along the spline
 //                                until the straight line to it stays this close to the spline
@@ -91,6 +94,7 @@ class FrontierExplorer {
     double tight_clearance_margin_m = 0.0;
     double tight_cost = 3.0;
     double goal_tolerance_m = 0.6;
+    std::string frontier_neighbours = "faces";
     double carrot_distance_m = 2.0;
     double carrot_max_chord_m = 0.15;
     double max_speed_mps = 5.0;

@@ -6,10 +6,12 @@
 
 namespace cavern::explore {
 
-bool Frontiers::is_frontier(const OccupancyQuery& q, const GridKey& k) {
+bool Frontiers::is_frontier(const OccupancyQuery& q, const GridKey& k, bool horizontal_only) {
   if (q.state(k) != CellState::Free) return false;
-  for (const auto& d : face_neighbours())
-    if (q.state(k + d) == CellState::Unknown) return true;
+  const auto& n = face_neighbours();  // the first 4 are the horizontal ones
+  const size_t count = horizontal_only ? 4 : n.size();
+  for (size_t i = 0; i < count; ++i)
+    if (q.state(k + n[i]) == CellState::Unknown) return true;
   return false;
 }
 
@@ -19,7 +21,7 @@ void Frontiers::update(const OccupancyQuery& q, const std::vector<GridKey>& chan
   auto check = [&](const GridKey& k) {
     const uint64_t p = pack(k);
     if (!seen.insert(p).second) return;
-    if (is_frontier(q, k))
+    if (is_frontier(q, k, horizontal_only_))
       cells_.insert(p);
     else
       cells_.erase(p);

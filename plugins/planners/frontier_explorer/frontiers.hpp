@@ -1,5 +1,9 @@
 // Frontier cells (free cells with at least one unknown 6-neighbour at the finest level),
-// maintained incrementally from the cells a scan changed, and their clustering.
+// maintained incrementally from the cells a scan changed, and their clustering. With
+// horizontal_only, only the 4 horizontal face neighbours count: a free cell whose only
+// unknown neighbours are above or below it (the floor and ceiling that a LIDAR with a
+// +-15 deg fan leaves unseen next to its path, and cannot see by flying there) is not a
+// frontier.
 #ifndef CAVERN_PLUGINS_FRONTIER_EXPLORER_FRONTIERS_HPP
 #define CAVERN_PLUGINS_FRONTIER_EXPLORER_FRONTIERS_HPP
 
@@ -24,7 +28,8 @@ struct ClusterParams {
 
 class Frontiers {
  public:
-  static bool is_frontier(const OccupancyQuery& q, const GridKey& k);
+  explicit Frontiers(bool horizontal_only = false) : horizontal_only_(horizontal_only) {}
+  static bool is_frontier(const OccupancyQuery& q, const GridKey& k, bool horizontal_only = false);
 
   // Re-examines the changed cells and their 6-neighbours (only they can change status).
   void update(const OccupancyQuery& q, const std::vector<GridKey>& changed);
@@ -37,6 +42,7 @@ class Frontiers {
   std::vector<Cluster> clusters(const OccupancyQuery& q, const ClusterParams& p) const;
 
  private:
+  bool horizontal_only_ = false;
   std::unordered_set<uint64_t, PackedHash> cells_;
 };
 

@@ -105,7 +105,7 @@ class HashGrid : public OccupancyQuery {
   std::unordered_map<uint64_t, CellState, PackedHash> cells_;
 };
 
-// The 6 face neighbours and the 26 neighbours of a cell.
+// The 6 face neighbours (the 4 horizontal ones first) and the 26 neighbours of a cell.
 inline const std::array<GridKey, 6>& face_neighbours() {
   static const std::array<GridKey, 6> n{
       {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};

@@ -27,6 +27,11 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
              Range{1, 1000, false, false}),
       number("goal_tolerance_m", &P::goal_tolerance_m, "m",
              "A* reaches a target at a traversable cell this close to it", non_negative()),
+      string("frontier_neighbours", &P::frontier_neighbours,
+             "faces: a free cell with any unknown face neighbour is a frontier (the paper); "
+             "horizontal: only the 4 horizontal ones count (floor and ceiling gaps next to "
+             "the path are not targets)",
+             {"faces", "horizontal"}),
       number("carrot_distance_m", &P::carrot_distance_m, "m", "carrot ahead of the closest point",
              positive()),
       number("carrot_max_chord_m", &P::carrot_max_chord_m, "m",
@@ -82,6 +87,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.tight_clearance_margin_m = p.tight_clearance_margin_m;
   e.tight_cost = p.tight_cost;
   e.goal_tolerance_m = p.goal_tolerance_m;
+  e.horizontal_frontiers = p.frontier_neighbours == "horizontal";
   e.carrot_distance_m = p.carrot_distance_m;
   e.carrot_max_chord_m = p.carrot_max_chord_m;
   e.max_speed_mps = p.max_speed_mps;
