@@ -170,17 +170,19 @@ TEST(ClosedLoop, SettledHorizonEndsWhereTheNominalSettles) {
 // The robust filter with a settled end under the same 1 N push: still no collision and at
 // least 0.2 m, and it gets nearer the wall than with the fixed horizon (whose boxes keep
 // growing after the stop). The sound mode's invariant holds with it too.
+// The robust filter (params p, robust on) pushed towards the wall by 1 N for the first 2 s.
+RunStats robust_pushed(filters::BackupParams p) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  p.robust = true;
+  filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+  return fly(f, q, 8.0, 1.0, 2.0);
+}
+
 TEST(ClosedLoop, SettledHorizonRobustIsSafeAndLessConservative) {
-  RunStats st[2];
-  for (int i = 0; i < 2; ++i) {
-    QuadOwned q;
-    StopHoverOwned bk;
-    filters::BackupParams p;
-    p.robust = true;
-    if (i == 1) p.horizon_end = "settled";
-    filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
-    st[i] = fly(f, q, 8.0, 1.0, 2.0);
-  }
+  filters::BackupParams settled;
+  settled.horizon_end = "settled";
+  const RunStats st[2] = {robust_pushed({}), robust_pushed(settled)};
   std::printf("robust, 1 N towards the wall: min clearance %.3f m (fixed T) vs %.3f m (settled)\n",
               st[0].min_clearance, st[1].min_clearance);
   EXPECT_FALSE(st[1].collided);
@@ -203,16 +205,9 @@ TEST(ClosedLoop, SettledHorizonRobustIsSafeAndLessConservative) {
 // for the whole run drifts it into the wall at ~0.7 m/s, tube or not: stop_hover without
 // integral action cannot hold a hover under a constant force, see above.)
 TEST(ClosedLoop, SampledTubeIsSafeAndLessConservative) {
-  RunStats st[2];
-  for (int i = 0; i < 2; ++i) {
-    QuadOwned q;
-    StopHoverOwned bk;
-    filters::BackupParams p;
-    p.robust = true;
-    p.tube = i == 0 ? "interval" : "sampled";
-    filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
-    st[i] = fly(f, q, 8.0, 1.0, 2.0);
-  }
+  filters::BackupParams sampled;
+  sampled.tube = "sampled";
+  const RunStats st[2] = {robust_pushed({}), robust_pushed(sampled)};
   std::printf(
       "robust, 1 N towards the wall for 2 s: min clearance %.3f m (interval) vs %.3f m "
       "(sampled), max speed %.2f vs %.2f m/s\n",

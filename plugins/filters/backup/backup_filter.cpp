@@ -161,7 +161,8 @@ void BackupFilter::sampled_tube(const double* x_hat, const double* v_hold, doubl
       sb[3 + a] = std::max(b0[3 + a], b1[3 + a]) + pad[a];
     }
   }
-  for (const auto& s : w.samples) h_b = std::min(h_b, pred_.backup_set(s.final_state()));
+  if (p_.robust_backup_set == "box")  // else evaluate() reads the nominal end state's h_b
+    for (const auto& s : w.samples) h_b = std::min(h_b, pred_.backup_set(s.final_state()));
   f.h_b_lower = h_b;
   f.h_b_provided = true;
   f.ok = true;
