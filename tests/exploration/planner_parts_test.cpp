@@ -334,6 +334,47 @@ TEST(Carrot, NeverMovesBackwards) {
   EXPECT_GT(c2.remaining_m(), 15.0);
 }
 
+TEST(Carrot, ChordLimitPullsBackOnBendsNotWhenOffTheLine) {
+  // Straight 10 m along x, then a right-angle bend to +y.
+  std::vector<Vec3> pts;
+  for (int i = 0; i <= 10; ++i) pts.push_back({double(i), 0, 0});
+  for (int i = 1; i <= 5; ++i) pts.push_back({10, double(i), 0});
+  auto spl = catmull_rom(pts, 0.1);
+  auto along = [&](const CarrotTracker& c, const Vec3& p) {
+    double best = 1e9, s = 0;
+    for (const auto& q : c.samples())
+      if (dist(q.p, p) < best) best = dist(q.p, p), s = q.s;
+    return s - c.closest_s();
+  };
+  // the closest sample moves at most 6 m per update: walk the tracker up to x first
+  auto at = [&](CarrotTracker& c, const Vec3& p, double chord) {
+    c.reset(spl);
+    for (double x = 0; x < p[0]; x += 2) c.update({x, 0, 0}, 2.0, 6.0, chord);
+    return c.update(p, 2.0, 6.0, chord);
+  };
+  // Half a metre off a straight stretch (three times the chord limit): the carrot stays the
+  // full 2 m ahead, so the speed law does not crawl while the vehicle is off the line.
+  for (double off : {0.0, 0.3, 0.5}) {
+    CarrotTracker c;
+    const Vec3 carrot = at(c, {3, off, 0}, 0.15);
+    EXPECT_NEAR(along(c, carrot), 2.0, 0.11) << "offset " << off;
+    EXPECT_NEAR(carrot[1], 0.0, 1e-6);
+  }
+  // 1 m before the bend the 2 m carrot would cut the corner: pulled back to about the corner,
+  // whether the vehicle is on the line, outside the bend or inside it.
+  for (double off : {0.0, -0.4, 0.4}) {
+    CarrotTracker c;
+    const Vec3 carrot = at(c, {9, off, 0}, 0.15);
+    const double a = along(c, carrot);
+    EXPECT_LT(a, 1.6) << "offset " << off;
+    EXPECT_GT(a, 0.5) << "offset " << off;
+    EXPECT_LT(carrot[1], 0.6);
+  }
+  // Without the limit (the paper's plain carrot) it is 2 m ahead on the bend too.
+  CarrotTracker c;
+  EXPECT_NEAR(along(c, at(c, {9, 0, 0}, 0.0)), 2.0, 0.11);
+}
+
 TEST(Replan, TriggersFireInTheThreeCases) {
   ExplorerParams p;  // 10 s period, 1 m near end
   EXPECT_EQ(replan_reason(false, 0, 0, 0, false, p), ReplanReason::Initial);

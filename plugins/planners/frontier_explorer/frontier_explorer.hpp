@@ -37,6 +37,7 @@
 //   carrot_distance_m     [m]    > 0, default 2
 //   carrot_max_chord_m    [m]    >= 0, default 0.15: the carrot is pulled back along the spline
 //                                until the straight line to it stays this close to the spline
+//                                (plus the vehicle's offset beyond it, fading: spline.hpp)
 //                                (no corner cutting; 0 = plain 2 m carrot as in the paper)
 //   max_speed_mps         [m/s]  > 0, default 5
 //   approach_gain         [1/s]  > 0, default 1.5: slow down near the end of the spline

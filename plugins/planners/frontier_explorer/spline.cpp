@@ -103,12 +103,24 @@ Vec3 CarrotTracker::update(const Vec3& pos, double lookahead_m, double window_m,
     carrot_ = samples_[j].p;
   }
   if (max_chord_m > 0) {
-    // walk back from the carrot until the chord pos -> carrot hugs the skipped samples
+    // Walk back from the carrot until the chord pos -> carrot hugs the skipped samples: within
+    // max_chord_m, plus (for a vehicle further off than that) the excess of its offset from
+    // the closest sample, the excess fading linearly in arc length to 0 at the candidate.
+    // A straight chord from an offset position back to a straight spline meets it exactly,
+    // and a vehicle following the chords never gets further off than it is (an allowance of
+    // the whole offset would let it drift outwards by max_chord_m per update). Without the
+    // allowance a vehicle pushed more than max_chord_m off the spline (by a filter or a gust)
+    // gets the closest sample as its carrot on a straight stretch too, and the speed law
+    // (explorer.cpp) crawls until it is back on the line.
+    const double s0 = samples_[idx_].s, excess = std::max(0.0, best - max_chord_m);
     for (size_t c = j;; --c) {
       const Vec3 cand = c == j ? carrot_ : samples_[c].p;
+      const double len = (c == j ? target : samples_[c].s) - s0;
       bool ok = true;
-      for (size_t i = idx_; i <= c && ok; ++i)
-        ok = segment_distance(pos, cand, samples_[i].p) <= max_chord_m;
+      for (size_t i = idx_; i <= c && ok; ++i) {
+        const double fade = len > 0 ? std::max(0.0, 1.0 - (samples_[i].s - s0) / len) : 0.0;
+        ok = segment_distance(pos, cand, samples_[i].p) <= max_chord_m + 1e-9 + fade * excess;
+      }
       if (ok || c == idx_) {
         carrot_ = cand;
         break;

@@ -31,7 +31,9 @@ class CarrotTracker {
   // Advances the closest sample (searched from the current one to window_m ahead; never
   // backwards) and returns the carrot: the sample lookahead_m further along the spline.
   // If max_chord_m > 0 the carrot is pulled back so that the straight line from pos to it
-  // stays within max_chord_m of the spline samples it skips (no corner cutting).
+  // stays within max_chord_m of the spline samples it skips, plus the excess of the
+  // vehicle's offset over max_chord_m fading to 0 at the carrot: no corner cutting on bends,
+  // the full lookahead on a straight stretch however far off the spline the vehicle is.
   Vec3 update(const Vec3& pos, double lookahead_m, double window_m = 6.0, double max_chord_m = 0);
   size_t closest_index() const { return idx_; }
   double closest_s() const { return samples_.empty() ? 0 : samples_[idx_].s; }
