@@ -68,8 +68,13 @@ bool Explorer::replan(double t, const Vec3& pos) {
   const double c0 = thread_cpu_s();
   ++replans_;
   last_attempt_t_ = t;
-  ClusterParams cp{p_.cluster_radius_m, p_.min_cluster_size};
-  std::vector<Cluster> cl = frontiers_.clusters(*map_, cp);
+  // Clusters depend on the frontier set only, which changes with a scan: replans between two
+  // scans (e.g. near_end firing again on a short path) reuse them.
+  if (clusters_stale_) {
+    clusters_ = frontiers_.clusters(*map_, ClusterParams{p_.cluster_radius_m, p_.min_cluster_size});
+    clusters_stale_ = false;
+  }
+  const std::vector<Cluster>& cl = clusters_;
   std::vector<std::pair<double, size_t>> ranked;
   for (size_t i = 0; i < cl.size(); ++i) {
     const Vec3 c = map_->center(cl[i].target);
@@ -122,9 +127,8 @@ bool Explorer::replan(double t, const Vec3& pos) {
   }
   last_clusters_.clear();
   for (size_t k = 0; k < ranked.size() && k < 20; ++k) {
-    Cluster c = cl[ranked[k].second];
-    c.members.clear();
-    last_clusters_.push_back(std::move(c));
+    const Cluster& c = cl[ranked[k].second];
+    last_clusters_.push_back({c.centroid, c.size, c.target, {}});
   }
   if (ok) {
     failures_ = 0;
@@ -157,6 +161,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     std::vector<GridKey> occ;
     std::vector<GridKey> changed = map_->take_changed(&occ);
     frontiers_.update(*map_, changed);
+    clusters_stale_ = true;
     if (has_path_ && path_blocked(*map_, tracker_.samples(), tracker_.closest_index(), occ,
                                   p_.collision_radius_m + 0.5 * path_margin()))
       blocked_ = true;

@@ -117,6 +117,8 @@ class Explorer {
   std::vector<Vec3> path_;
   std::vector<Vec3> blacklist_;
   std::vector<Cluster> last_clusters_;
+  std::vector<Cluster> clusters_;  // of the current frontier set
+  bool clusters_stale_ = true;
   Vec3 target_{};
   bool has_path_ = false, done_ = false, blocked_ = false;
   double path_t0_ = 0, last_attempt_t_ = -1e9;
