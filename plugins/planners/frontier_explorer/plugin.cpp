@@ -35,7 +35,8 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
       number("carrot_distance_m", &P::carrot_distance_m, "m", "carrot ahead of the closest point",
              positive()),
       number("carrot_max_chord_m", &P::carrot_max_chord_m, "m",
-             "pull the carrot back so the line to it stays this close to the spline (0 = off)",
+             "pull the carrot back so the line to it strays at most this much further from the "
+             "spline than the vehicle is (0 = off)",
              non_negative()),
       number("max_speed_mps", &P::max_speed_mps, "m/s", "speed cap", Range{0, 50, true, false}),
       number("approach_gain", &P::approach_gain, "1/s", "speed <= gain * distance left",
