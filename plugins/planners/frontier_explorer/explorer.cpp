@@ -196,7 +196,10 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     return cmd;
   }
   if (!has_path_ || tracker_.empty()) return cmd;  // hover while waiting for a path
-  const Vec3 carrot = tracker_.update(pos, p_.carrot_distance_m, 6.0, p_.carrot_max_chord_m);
+  // the tracker was updated at pos above unless a replan has just reset it
+  const Vec3 carrot = why != ReplanReason::None
+                          ? tracker_.update(pos, p_.carrot_distance_m, 6.0, p_.carrot_max_chord_m)
+                          : tracker_.carrot();
   const Vec3 d = carrot - pos;
   const double dn = norm(d);
   if (dn > 1e-3) {
