@@ -203,7 +203,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
   const Vec3 d = carrot - pos;
   const double dn = norm(d);
   if (dn > 1e-3) {
-    const double left = tracker_.remaining_m() + 0.0;
+    const double left = tracker_.remaining_m();
     double speed = std::min(p_.max_speed_mps, std::max(p_.min_speed_mps, p_.approach_gain * left));
     speed = std::min(speed, p_.approach_gain * dn + p_.min_speed_mps);
     for (int a = 0; a < 3; ++a) cmd.v[a] = speed * d[a] / dn;
