@@ -1,5 +1,7 @@
 #include "app/commands.hpp"
 
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 
@@ -15,6 +17,21 @@
 
 namespace cavern {
 namespace {
+
+// SIGINT/SIGTERM during `cavern run`: the run stops after the current tick and keeps its
+// outputs. The handler is reset on delivery, so a second signal ends the process at once.
+std::atomic<bool> g_stop_requested{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+extern "C" void request_stop(int) { g_stop_requested.store(true, std::memory_order_relaxed); }
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = request_stop;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
 
 // Options shared by run and validate.
 struct ScenarioArgs {
@@ -59,7 +76,13 @@ class RunCommand : public Command {
     opt.out_dir = out_;
     opt.threads = threads_;
     opt.progress = !quiet_;
+    opt.stop = &g_stop_requested;
+    install_stop_handlers();
     RunResult r = run_scenario(sc, opt, reg);
+    const bool interrupted = r.summary.value("interrupted", false);
+    if (interrupted)
+      std::fprintf(stderr, "%s: interrupted at t = %.1f s; outputs written\n", sc.name.c_str(),
+                   r.summary["sim_time_s"].get<double>());
     if (!quiet_) {
       const Json& s = r.summary;
       auto show = [&](const char* k) { return s[k].is_null() ? std::string("null") : s[k].dump(); };
@@ -71,7 +94,7 @@ class RunCommand : public Command {
           s["mean_speed_mps"].get<double>(), s["max_speed_mps"].get<double>());
       std::printf("results: %s/summary.json\n", r.out_dir.c_str());
     }
-    return 0;
+    return interrupted ? 130 : 0;
   }
 
  private:

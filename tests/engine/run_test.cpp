@@ -33,6 +33,7 @@ const std::vector<std::string> kSummaryKeys = {"scenario",
                                                "explored_time_s",
                                                "distance_flown_m",
                                                "plugin_faults",
+                                               "interrupted",
                                                "cpu_s",
                                                "filter_call_us"};
 
@@ -148,6 +149,31 @@ TEST(Run, SameSeedGivesIdenticalBytes) {
     sb.erase(k);
   }
   EXPECT_EQ(sa.dump(), sb.dump());
+}
+
+// SIGINT ends a run early with its outputs written (what a long paper-cave run needs); without
+// the handler the process dies and leaves only <out>.partial-<pid>.
+TEST(Run, SigintKeepsTheOutputsOfWhatWasSimulated) {
+  TempDir dir;
+  Json sc = point_mass_scenario();
+  sc["duration_s"] = 1e6;  // far longer than the signal's delay at any speed
+  const std::string file = dir / "long.json";
+  write_text(file, sc.dump(2));
+  CliResult r = run_cavern("run --quiet '" + file + "' --out '" + (dir / "long") + "'",
+                           "timeout --preserve-status -s INT 2");
+  ASSERT_EQ(r.code, 130) << r.err;
+  EXPECT_NE(r.err.find("interrupted at t ="), std::string::npos) << r.err;
+  Json s = read_json(dir / "long/summary.json");
+  EXPECT_TRUE(s["interrupted"].get<bool>());
+  const double t = s["sim_time_s"].get<double>();
+  EXPECT_GT(t, 0.0);
+  EXPECT_LT(t, 1e6);
+  auto ts = read_csv(dir / "long/timeseries.csv");
+  ASSERT_FALSE(ts["t"].empty());
+  EXPECT_LE(ts["t"].back(), t + 1e-9);
+  EXPECT_GT(ts["t"].back(), t - 0.2) << "the timeseries covers the simulated time";
+  for (const auto& e : fs::directory_iterator(dir.path()))
+    EXPECT_EQ(e.path().string().find(".partial"), std::string::npos) << e.path();
 }
 
 TEST(Run, AnotherSeedChangesTheDisturbance) {

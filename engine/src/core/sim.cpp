@@ -252,6 +252,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   double h_T = kNaN, lambda = kNaN, cloud_dist = kNaN;
   int backup_active = -1;
   bool planner_done = false;
+  bool interrupted = false;
 
   // Trajectory buffer for filters that report one.
   // Streamed into the run folder (which is renamed only when complete): a long run's file
@@ -534,6 +535,11 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       ++step;
       break;
     }
+    if (opt.stop && opt.stop->load(std::memory_order_relaxed)) {
+      interrupted = true;
+      ++step;
+      break;
+    }
     if (tty) {
       auto now = std::chrono::steady_clock::now();
       if (now - last_progress > std::chrono::milliseconds(500)) {
@@ -596,6 +602,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   s["plugin_faults"] = faults;
   s["plugin_fault_messages"] = fault_msgs;
   s["planner_done"] = planner_done;
+  s["interrupted"] = interrupted;
   if (pvt->diagnostics) {
     const char* diag = pvt->diagnostics(planner.self());
     Json dj = diag ? Json::parse(diag, nullptr, false) : Json();

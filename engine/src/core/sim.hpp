@@ -2,6 +2,7 @@
 #ifndef CAVERN_CORE_SIM_HPP
 #define CAVERN_CORE_SIM_HPP
 
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -16,6 +17,9 @@ struct RunOptions {
   std::string out_dir;   // empty: runs/<name>-<seed>
   int threads = 0;       // worker threads for sensing; 0 = all cores
   bool progress = true;  // progress line on a terminal
+  // When set (e.g. by a SIGINT handler), the run ends after the current control tick and
+  // writes its outputs as usual; summary.json then says "interrupted": true.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct RunResult {
