@@ -34,6 +34,8 @@ const std::vector<std::string> kSummaryKeys = {"scenario",
                                                "distance_flown_m",
                                                "plugin_faults",
                                                "interrupted",
+                                               "outside_cave_s",
+                                               "first_outside_cave_t",
                                                "cpu_s",
                                                "filter_call_us"};
 
@@ -174,6 +176,40 @@ TEST(Run, SigintKeepsTheOutputsOfWhatWasSimulated) {
   EXPECT_GT(ts["t"].back(), t - 0.2) << "the timeseries covers the simulated time";
   for (const auto& e : fs::directory_iterator(dir.path()))
     EXPECT_EQ(e.path().string().find(".partial"), std::string::npos) << e.path();
+}
+
+// Without contact physics a vehicle that hits the ceiling passes through it and flies on
+// outside the cave; the summary says when and for how long (hovering inside: never).
+TEST(Run, FlyingUpThroughTheCeilingIsCountedAsOutsideTheCave) {
+  TempDir dir;
+  for (double vz : {0.0, 1.0}) {
+    Json sc = point_mass_scenario();
+    sc["duration_s"] = 8;
+    sc["world"] = {{"cave", {{"preset", "small"}, {"seed", 1}}}};
+    sc["planner"]["params"]["velocity_mps"] = {0, 0, vz};
+    sc["uncertainty"]["disturbance"]["max_force_n"] = 0.0;
+    const std::string out = vz > 0 ? "up" : "hover";
+    ASSERT_EQ(run_json(dir, sc, out).code, 0) << out;
+    Json s = read_json(dir / (out + "/summary.json"));
+    if (vz == 0) {
+      EXPECT_FALSE(s["collided"].get<bool>());
+      EXPECT_EQ(s["outside_cave_s"].get<double>(), 0.0);
+      EXPECT_TRUE(s["first_outside_cave_t"].is_null());
+    } else {
+      EXPECT_TRUE(s["collided"].get<bool>());
+      ASSERT_TRUE(s["first_outside_cave_t"].is_number()) << s.dump();
+      const double t_out = s["first_outside_cave_t"].get<double>();
+      EXPECT_GT(t_out, s["first_collision_t"].get<double>());
+      EXPECT_LT(t_out, 6.0);
+      EXPECT_NEAR(s["outside_cave_s"].get<double>(), 8.0 - t_out + 1.0, 1e-6);
+    }
+  }
+  // No world, no ground truth: null.
+  TempDir d2;
+  Json sc = point_mass_scenario();
+  sc["duration_s"] = 2;
+  ASSERT_EQ(run_json(d2, sc, "none").code, 0);
+  EXPECT_TRUE(read_json(d2 / "none/summary.json")["outside_cave_s"].is_null());
 }
 
 TEST(Run, AnotherSeedChangesTheDisturbance) {

@@ -16,6 +16,7 @@
 #include "core/errors.hpp"
 #include "core/random.hpp"
 #include "core/sensing.hpp"
+#include "world/obstacles.hpp"
 
 namespace cavern {
 namespace fs = std::filesystem;
@@ -312,6 +313,13 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
     if (std::isnan(explored_t) && sc.stop.on_explored >= 0 && coverage >= sc.stop.on_explored)
       explored_t = now;
   };
+  // Outside the cave: no ground-truth free voxel centre (0.5 m grid, 0.25 m clearance) within
+  // kOutsideM. There is no contact physics: after a contact the vehicle can pass through a wall
+  // and fly on outside, where its map grows without coverage. Checked once per simulated second.
+  constexpr double kOutsideM = 1.0;
+  Obstacles free_index;
+  if (!free_c.empty()) free_index.set_points(free_c);
+  double outside_s = 0, first_outside_t = kNaN;
   Csv ts;
   {
     std::vector<std::string> cols = {"t", "x", "y", "z", "vx", "vy", "vz", "speed"};
@@ -526,9 +534,13 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       ++step;
       break;
     }
-    if (has_coverage && (step + 1) % coverage_every == 0) {
+    if ((step + 1) % coverage_every == 0) {
       const double m0 = process_cpu_s();
-      update_coverage(t + dt);
+      if (has_coverage) update_coverage(t + dt);
+      if (!free_index.empty() && free_index.nearest({x[0], x[1], x[2]}) > kOutsideM) {
+        outside_s += static_cast<double>(coverage_every) * dt;
+        if (std::isnan(first_outside_t)) first_outside_t = t + dt;
+      }
       cpu_mapping += process_cpu_s() - m0;
     }
     if (planner_done || !std::isnan(explored_t)) {
@@ -597,6 +609,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       !std::isfinite(s["intervention_mean"].get<double>()))
     s["intervention_mean"] = nullptr;
   s["coverage"] = num_or_null(coverage);
+  s["outside_cave_s"] = free_index.empty() ? Json() : Json(outside_s);
+  s["first_outside_cave_t"] = num_or_null(first_outside_t);
   s["explored_time_s"] = num_or_null(explored_t);
   s["distance_flown_m"] = dist_flown;
   s["plugin_faults"] = faults;
