@@ -85,7 +85,8 @@ TEST(Run, HoverScenarioWritesEveryDesignKey) {
   ASSERT_EQ(r.code, 0) << r.err;
   Json s = read_json(dir / "hover/summary.json");
   for (const auto& k : kSummaryKeys) EXPECT_TRUE(s.contains(k)) << "missing summary key " << k;
-  for (const char* k : {"physics", "lidar", "mapping", "planner", "filters", "monitor", "io"})
+  for (const char* k :
+       {"physics", "lidar", "obstacles", "mapping", "planner", "filters", "monitor", "io"})
     EXPECT_TRUE(s["cpu_s"].contains(k)) << k;
   for (const char* k : {"p50", "p99", "max"}) EXPECT_TRUE(s["filter_call_us"].contains(k)) << k;
   EXPECT_EQ(s["scenario"], "hover");
@@ -126,9 +127,9 @@ TEST(Run, WaypointsStartLate) {
   double first[2] = {0, 0};
   for (int late = 0; late < 2; ++late) {
     const std::string out = dir / (late ? "late" : "now");
-    CliResult r = run_cavern("run --quiet '" + scen + "' --set /duration_s=10" +
-                             (late ? " --set /planner/params/start_s=1.5" : "") + " --out '" +
-                             out + "'");
+    CliResult r =
+        run_cavern("run --quiet '" + scen + "' --set /duration_s=10" +
+                   (late ? " --set /planner/params/start_s=1.5" : "") + " --out '" + out + "'");
     ASSERT_EQ(r.code, 0) << r.err;
     Json s = read_json(out + "/summary.json");
     ASSERT_GE(s["planner"]["reach_times_s"].size(), 1u);

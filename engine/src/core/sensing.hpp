@@ -43,8 +43,10 @@ class Sensing {
   virtual void save_scan(const std::string& path) const = 0;
   // Number of scans completed so far.
   virtual long scans() const = 0;
-  // Process CPU seconds spent in ray casting and in the monitor.
+  // Process CPU seconds spent in ray casting, in building the obstacle cloud's index from the
+  // scans and in the monitor.
   virtual double cpu_lidar_s() const = 0;
+  virtual double cpu_obstacles_s() const = 0;
   virtual double cpu_monitor_s() const = 0;
   // Triangles in the loaded world (0 without one).
   virtual size_t triangles() const = 0;

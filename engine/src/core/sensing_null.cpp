@@ -29,6 +29,7 @@ class NullSensing final : public Sensing {
   void save_scan(const std::string&) const override {}
   long scans() const override { return 0; }
   double cpu_lidar_s() const override { return 0; }
+  double cpu_obstacles_s() const override { return 0; }
   double cpu_monitor_s() const override { return 0; }
   size_t triangles() const override { return 0; }
   bool start_pose(double*, double*) const override { return false; }

@@ -130,8 +130,10 @@ class WorldSensing final : public Sensing {
     if (t + 1e-9 < t_end) return nullptr;
     const double c0 = cpu_now();
     lidar_->scan_into(scan_, scan_start_, [this](double tc) { return pose_at(tc); });
+    const double c1 = cpu_now();
     obstacles_.update(scan_, keep_scans_, windowed_);
-    cpu_lidar_ += cpu_now() - c0;
+    cpu_lidar_ += c1 - c0;
+    cpu_obstacles_ += cpu_now() - c1;
     scan_start_ = t_end;
     // Keep only the poses the next revolution can need.
     while (poses_.size() > 2 && poses_[1].t <= scan_start_) poses_.pop_front();
@@ -168,6 +170,7 @@ class WorldSensing final : public Sensing {
   }
   long scans() const override { return scans_; }
   double cpu_lidar_s() const override { return cpu_lidar_; }
+  double cpu_obstacles_s() const override { return cpu_obstacles_; }
   double cpu_monitor_s() const override { return cpu_monitor_; }
   size_t triangles() const override { return world_->triangle_count(); }
   bool start_pose(double* position, double* yaw_deg) const override {
@@ -211,7 +214,7 @@ class WorldSensing final : public Sensing {
   int keep_scans_ = 1;
   bool windowed_ = true;
   long scans_ = 0;
-  double cpu_lidar_ = 0, cpu_monitor_ = 0;
+  double cpu_lidar_ = 0, cpu_obstacles_ = 0, cpu_monitor_ = 0;
   bool has_start_ = false;
   double start_[3] = {0, 0, 0};
   double start_yaw_deg_ = 0;

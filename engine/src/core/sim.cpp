@@ -632,6 +632,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   const double cpu_total = process_cpu_s() - cpu_start;
   s["cpu_s"] = {{"physics", cpu_physics},
                 {"lidar", sensing->cpu_lidar_s()},
+                // the obstacle cloud's KD-trees over the kept scans (sensors.obstacles)
+                {"obstacles", sensing->cpu_obstacles_s()},
                 // mapping: the engine's coverage queries (the planner's own map is inside planner)
                 {"mapping", cpu_mapping},
                 {"planner", cpu_planner},
