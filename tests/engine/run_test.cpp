@@ -162,8 +162,18 @@ TEST(Run, SigintKeepsTheOutputsOfWhatWasSimulated) {
   sc["duration_s"] = 1e6;  // far longer than the signal's delay at any speed
   const std::string file = dir / "long.json";
   write_text(file, sc.dump(2));
-  CliResult r = run_cavern("run --quiet '" + file + "' --out '" + (dir / "long") + "'",
-                           "timeout --preserve-status -s INT 2");
+  // The signal is sent once the run folder is being built (the handler is installed by
+  // then), so a slow start on a loaded machine cannot make it arrive too early.
+  const std::string out = dir / "long", err = dir / "err";
+  const std::string cmd = "'" + std::string(CAVERN_BIN) + "' run --quiet '" + file + "' --out '" +
+                          out + "' 2>'" + err + "' </dev/null & p=$!; i=0; " +
+                          "while [ $i -lt 1200 ] && ! ls -d '" + out +
+                          "'.partial-* >/dev/null 2>&1; do sleep 0.05; i=$((i+1)); done; " +
+                          "sleep 0.3; kill -INT $p; wait $p";
+  const int status = std::system(cmd.c_str());  // /bin/sh -c
+  CliResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = read_text(err);
   ASSERT_EQ(r.code, 130) << r.err;
   EXPECT_NE(r.err.find("interrupted at t ="), std::string::npos) << r.err;
   Json s = read_json(dir / "long/summary.json");
