@@ -2,8 +2,8 @@
 // A full VLP-16 scan: btCollisionWorld::rayTest baseline, performRaycast, our ordered traversal
 // on 1 thread and on all threads; load time and memory of the mesh.
 // bench_world --monitor: the ground-truth monitor's cost per physics step.
-// bench_world --obstacles [--scans N]: the filters' obstacle cloud with 10 scans kept, the
-// windowed trees (Obstacles::update) against one tree rebuilt over the window at every scan.
+// bench_world --obstacles [--scans N] [--keep K]: the filters' obstacle cloud with K scans kept
+// (10 by default), the windowed trees (Obstacles::update) against one tree rebuilt over the window at every scan.
 #include <algorithm>
 #include <chrono>
 #include <deque>
@@ -55,12 +55,12 @@ int bench_monitor(size_t triangles) {
   std::cout << "  one full FCL distance: " << 1e6 * fs / 200 << " us\n";
   return 0;
 }
-// Flies along the synthetic tube at 5 m/s with a VLP-16 at 10 Hz, keeping 10 scans. After
+// Flies along the synthetic tube at 5 m/s with a VLP-16 at 10 Hz, keeping `keep` scans. After
 // each scan: the cost of updating the cloud, then of 150 nearest-point queries along the next
 // 1.5 m and 150 box distances of growing boxes around them (what a backup filter asks per
 // tick), both for the windowed trees and for one tree over the window (the cost before the
 // windowed trees). Every answer of the two is compared.
-int bench_obstacles(size_t triangles, int scans) {
+int bench_obstacles(size_t triangles, int scans, int keep, cavern::Obstacles::Shape shape) {
   namespace syn = cavern::synthetic;
   using clock = std::chrono::steady_clock;
   const double length = 400, v = 5;
@@ -70,7 +70,7 @@ int bench_obstacles(size_t triangles, int scans) {
   auto pos = [&](double t) {
     return Eigen::Vector3d(syn::noisy_tube_centre(length, 0.1 + v * t / length));
   };
-  cavern::Obstacles windowed, whole;
+  cavern::Obstacles windowed(shape), whole;
   std::deque<std::vector<double>> kept;
   cavern::Scan scan;
   double upd_w = 0, upd_1 = 0, q_w = 0, q_1 = 0, sink = 0;
@@ -86,10 +86,10 @@ int bench_obstacles(size_t triangles, int scans) {
       return T;
     });
     auto a = clock::now();
-    windowed.update(scan, 10);
+    windowed.update(scan, keep);
     upd_w += secs(a);
     kept.push_back(scan.points_world);
-    if (kept.size() > 10) kept.pop_front();
+    if (kept.size() > size_t(keep)) kept.pop_front();
     a = clock::now();
     std::vector<double> all;
     for (const auto& h : kept) all.insert(all.end(), h.begin(), h.end());
@@ -116,7 +116,7 @@ int bench_obstacles(size_t triangles, int scans) {
     }
     queries += 300;
   }
-  std::cout << "obstacles: " << scans << " scans, 10 kept (mean " << points / scans
+  std::cout << "obstacles: " << scans << " scans, " << keep << " kept (mean " << points / scans
             << " points), " << triangles << "-triangle tube\n"
             << "  update per scan: windowed " << 1e3 * upd_w / scans << " ms, one tree "
             << 1e3 * upd_1 / scans << " ms (ratio " << upd_w / upd_1 << ")\n"
@@ -131,6 +131,8 @@ int main(int argc, char** argv) {
   cavern::BenchLidarOptions opt;
   bool json = false;
   bool monitor = false, obstacles = false;
+  int keep = 10;
+  cavern::Obstacles::Shape shape;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto need = [&](int k) {
@@ -145,6 +147,11 @@ int main(int argc, char** argv) {
       need(1), opt.synthetic_triangles = std::strtoull(argv[++i], nullptr, 10);
     else if (a == "--scans")
       need(1), opt.scans = std::atoi(argv[++i]);
+    else if (a == "--keep")
+      need(1), keep = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--shape")
+      need(2), shape.base = std::atoi(argv[i + 1]), shape.max_tree_scans = std::atoi(argv[i + 2]),
+          i += 2;
     else if (a == "--threads")
       need(1), opt.threads = std::atoi(argv[++i]);
     else if (a == "--at") {
@@ -160,13 +167,13 @@ int main(int argc, char** argv) {
       obstacles = true;
     } else {
       std::cerr << "usage: bench_world [--mesh FILE] [--triangles N] [--scans N] [--threads N] "
-                   "[--at X Y Z] [--json] [--monitor] [--obstacles]\n";
+                   "[--at X Y Z] [--json] [--monitor] [--obstacles [--keep K]]\n";
       return 2;
     }
   }
   try {
     if (monitor) return bench_monitor(opt.synthetic_triangles);
-    if (obstacles) return bench_obstacles(opt.synthetic_triangles, std::max(opt.scans, 30));
+    if (obstacles) return bench_obstacles(opt.synthetic_triangles, std::max(opt.scans, 30), keep, shape);
     const auto r = cavern::bench_lidar(opt);
     std::cout << (json ? r.json() + "\n" : r.text());
   } catch (const std::exception& e) {

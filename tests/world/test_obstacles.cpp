@@ -101,57 +101,80 @@ TEST(Obstacles, QueriesEqualBruteForce) {
   }
 }
 
+namespace {
+cavern::Scan scan_k(uint64_t k) {
+  cavern::Scan s;
+  if (k % 11 != 3) {  // some scans are empty
+    s.points_world = random_cloud(k % 7 == 5 ? 1 : 150 + 20 * (k % 5), 50 + k, k % 2 ? 4 : 9);
+    for (size_t i = 0; i < s.points_world.size(); i += 3) s.points_world[i] += 0.5 * double(k % 20);
+  }
+  return s;
+}
+}  // namespace
+
 // Several scans: the queries still equal a brute force over all kept points, and indices
-// refer to the concatenation oldest first. Scans overlap, are apart, or are empty. With 4 and
-// 10 scans kept the cloud is split over a big tree (whose oldest scans leave the window) and a
-// small one; every phase of that cycle is reached.
+// refer to the concatenation oldest first. Scans overlap, are apart, or are empty. The forest
+// merges scan trees whose oldest scans may have left the window (with b^(l+1) - b^l < keep <
+// b^(l+1): keep 13 for the default 4 and 16, keep 3 for base 2), and drops trees that have
+// left it whole; with these windows and shapes every case is reached, and switching to one
+// tree (windowed = false) and back rebuilds the forest.
 TEST(Obstacles, MultiScanQueriesEqualBruteForce) {
-  for (int keep : {1, 4, 10}) {
-    Obstacles o;
+  struct Case {
+    int keep;
+    Obstacles::Shape shape;
+    uint64_t scans;
+  };
+  for (const Case& c : {Case{1, {}, 6}, Case{4, {}, 12}, Case{10, {}, 40}, Case{30, {}, 45},
+                        Case{13, {}, 40}, Case{3, {2, 4}, 20}, Case{7, {2, 4}, 25},
+                        Case{5, {3, 9}, 25}}) {
+    Obstacles o(c.shape);
     std::deque<std::vector<double>> kept;
-    const uint64_t scans = keep == 10 ? 24 : 7;
-    for (uint64_t k = 0; k < scans; ++k) {
-      cavern::Scan s;
-      if (k != 3 && k != 13) {
-        s.points_world = random_cloud(k == 5 ? 1 : 300 + 40 * (k % 5), 50 + k, k % 2 ? 4 : 9);
-        for (size_t i = 0; i < s.points_world.size(); i += 3) s.points_world[i] += 1.5 * k;
-      }
-      o.update(s, keep);
+    for (uint64_t k = 0; k < c.scans; ++k) {
+      const cavern::Scan s = scan_k(k);
+      const bool windowed = !(c.keep == 10 && (k == 20 || k == 21));
+      o.update(s, c.keep, windowed);
       kept.push_back(s.points_world);
-      if (kept.size() > size_t(keep)) kept.pop_front();
+      if (kept.size() > size_t(c.keep)) kept.pop_front();
       std::vector<double> all;
       for (const auto& v : kept) all.insert(all.end(), v.begin(), v.end());
       ASSERT_EQ(o.points(), all);
-      SCOPED_TRACE(testing::Message() << "keep " << keep << " scan " << k);
+      SCOPED_TRACE(testing::Message() << "keep " << c.keep << " scan " << k);
       if (all.empty())
         EXPECT_TRUE(std::isinf(o.nearest({0, 0, 0})));
-      else
+      else if (k % 3 == 0 || k + 4 > c.scans)
         expect_brute_force(o, all, 200 + k);
     }
   }
 }
 
-// The rebuild work: with 10 scans kept each point goes into a tree build about
-// 10/G + (G-1)/2 = 4 times (G = 4), not 10 times as with one tree rebuilt over the window.
-TEST(Obstacles, RebuildWorkIsAFractionOfTheWindow) {
-  EXPECT_EQ(Obstacles::group_for(1), 1);
-  EXPECT_EQ(Obstacles::group_for(2), 1);
-  EXPECT_EQ(Obstacles::group_for(10), 4);
-  Obstacles o;
+// The rebuild work: with the default shape (base 4, trees of up to 16 scans) each point goes
+// into at most 3 tree builds however many scans are kept, against K for one tree rebuilt over
+// the window and about sqrt(2K) for session 4's two trees (7.4 for K = 30); a query visits at
+// most K/16 + 1 + 3 + 3 trees.
+TEST(Obstacles, RebuildWorkIsBoundedWhateverTheWindow) {
   const size_t per_scan = 100, scans = 400;
-  for (uint64_t k = 0; k < scans; ++k) {
-    cavern::Scan s;
-    s.points_world = random_cloud(per_scan, k);
-    o.update(s, 10);
+  for (int keep : {10, 30, 100}) {
+    Obstacles o;
+    size_t max_trees = 0;
+    for (uint64_t k = 0; k < scans; ++k) {
+      cavern::Scan s;
+      s.points_world = random_cloud(per_scan, k);
+      o.update(s, keep);
+      max_trees = std::max(max_trees, o.trees());
+    }
+    const double per_point = double(o.points_indexed()) / double(per_scan * scans);
+    SCOPED_TRACE(testing::Message() << "keep " << keep);
+    EXPECT_LE(per_point, 3.0);
+    // Scans leave a 10-scan window before four trees of 4 are there to merge.
+    EXPECT_GT(per_point, keep == 10 ? 1.9 : 2.8);
+    EXPECT_LE(max_trees, size_t(keep) / 16 + 7);
   }
-  const double per_point = double(o.points_indexed()) / double(per_scan * scans);
-  EXPECT_GT(per_point, 3.5);
-  EXPECT_LT(per_point, 4.5);
   Obstacles whole;
   for (uint64_t k = 0; k < 20; ++k) {
     cavern::Scan s;
     s.points_world = random_cloud(per_scan, k);
     whole.update(s, 1);
+    EXPECT_EQ(whole.trees(), 1u);
   }
   EXPECT_EQ(whole.points_indexed(), 20 * per_scan);
   // windowed = false: the whole window is rebuilt at every scan.
@@ -162,9 +185,25 @@ TEST(Obstacles, RebuildWorkIsAFractionOfTheWindow) {
     s.points_world = random_cloud(per_scan, k);
     single.update(s, 10, false);
     expected += single.size();
+    EXPECT_EQ(single.trees(), 1u);
     expect_brute_force(single, single.points(), 900 + k);
   }
   EXPECT_EQ(single.points_indexed(), expected);
+}
+
+// set_points() replaces the cloud; the next scan replaces it again.
+TEST(Obstacles, SetPointsThenAScan) {
+  Obstacles o;
+  cavern::Scan s;
+  s.points_world = {5, 0, 0};
+  o.update(s, 3);
+  o.set_points({0, 0, 0, 1, 0, 0});
+  EXPECT_EQ(o.size(), 2u);
+  EXPECT_NEAR(o.nearest({0.2, 0, 0}), 0.2, 1e-12);
+  o.update(s, 3);
+  EXPECT_EQ(o.size(), 1u);
+  EXPECT_NEAR(o.nearest({0.2, 0, 0}), 4.8, 1e-12);
+  expect_brute_force(o, o.points(), 7);
 }
 
 TEST(Obstacles, BoxDistanceOfFlatAndPointBoxes) {
@@ -201,5 +240,5 @@ TEST(Obstacles, KeepsTheLastKScans) {
   o.update(s3, 1);
   EXPECT_EQ(o.size(), 1u);
   EXPECT_EQ(o.abi().count, 1u);
-  EXPECT_EQ(o.abi().points, o.points().data());
+  EXPECT_EQ(o.abi().points, o.data());
 }

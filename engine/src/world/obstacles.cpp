@@ -32,7 +32,7 @@ struct Obstacles::Tree {
   explicit Tree(std::vector<double> p)
       : pts(std::move(p)),
         cloud{&pts},
-        kd(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {
+        kd(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(20)) {
     kd.buildIndex();
   }
   size_t size() const { return pts.size() / 3; }
@@ -47,11 +47,6 @@ struct Window {
   size_t index(uint32_t i) const { return size_t(int64_t(i) + shift); }
 };
 }  // namespace
-
-struct Obstacles::Part {
-  const Tree* tree = nullptr;
-  Window window;
-};
 
 namespace {
 
@@ -185,7 +180,23 @@ size_t c_knn(void* ctx, const double* p, size_t k, size_t* out) {
 }
 }  // namespace
 
-Obstacles::Obstacles() {
+struct Obstacles::Part {
+  const Tree* tree = nullptr;
+  Window window;
+};
+
+struct Obstacles::Node {
+  std::unique_ptr<Tree> tree;  // null when the scans have no point
+  uint64_t first = 0, last = 0;  // sequence numbers of its scans
+  int level = 0;                 // base^level scans when built; -1: one tree over the window
+  std::vector<size_t> scan_points;  // points per scan, oldest first
+};
+
+Obstacles::Obstacles() : Obstacles(Shape{}) {}
+
+Obstacles::Obstacles(Shape shape) : shape_(shape) {
+  shape_.base = std::max(2, shape_.base);
+  shape_.max_tree_scans = std::max(1, shape_.max_tree_scans);
   abi_.ctx = this;
   abi_.nearest = &c_nearest;
   abi_.box_distance = &c_box;
@@ -196,86 +207,160 @@ Obstacles::Obstacles() {
 
 Obstacles::~Obstacles() = default;
 
-int Obstacles::group_for(int keep_scans) {
-  if (keep_scans <= 2) return 1;
-  return std::max(1, int(std::lround(std::sqrt(2.0 * keep_scans))));
-}
+size_t Obstacles::trees() const { return parts_.size(); }
 
 void Obstacles::publish() {
   abi_.count = size();
-  abi_.points = points_.data();
+  abi_.points = data();
 }
 
-size_t Obstacles::parts(Part* out) const {
-  size_t n = 0;
-  // The small tree first: it holds the newest scans, taken nearest the vehicle, so its best
-  // usually bounds the search of the big one tightly.
-  const size_t live_big = big_ ? big_->size() - big_skip_ : 0;
-  if (small_) out[n++] = {small_.get(), {0, int64_t(live_big)}};
-  if (live_big > 0) out[n++] = {big_.get(), {uint32_t(big_skip_), -int64_t(big_skip_)}};
-  return n;
+namespace {
+// The squared distance from p to a tree's bounding box: no point of the tree is nearer.
+double bbox_gap2(const KD& kd, const Eigen::Vector3d& p) {
+  double s = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double g = std::max({0.0, kd.root_bbox[a].low - p[a], p[a] - kd.root_bbox[a].high});
+    s += g * g;
+  }
+  return s;
 }
+}  // namespace
 
 template <class Set>
 void Obstacles::search(Set& rs, const Eigen::Vector3d& p) const {
-  Part ps[2];
-  const size_t np = parts(ps);
-  for (size_t j = 0; j < np; ++j) {
-    static_cast<Window&>(rs) = ps[j].window;
-    ps[j].tree->kd.findNeighbors(rs, p.data(), nanoflann::SearchParams());
+  for (const Part& part : parts_) {
+    // Skipping a tree no nearer than the current worst keeps every result set's answer: each
+    // accepts only points strictly nearer than worstDist().
+    if (bbox_gap2(part.tree->kd, p) >= rs.worstDist()) continue;
+    static_cast<Window&>(rs) = part.window;
+    part.tree->kd.findNeighbors(rs, p.data(), nanoflann::SearchParams());
+  }
+}
+
+void Obstacles::find_parts() {
+  parts_.clear();
+  const uint64_t first = scan_id_.empty() ? 0 : scan_id_.front();
+  size_t offset = 0;
+  for (const Node& n : forest_) {
+    size_t skip = 0;
+    for (uint64_t id = n.first; id < first && id <= n.last; ++id)
+      skip += n.scan_points[id - n.first];
+    const size_t live = n.tree ? n.tree->size() - skip : 0;
+    if (live > 0) parts_.push_back({n.tree.get(), {uint32_t(skip), int64_t(offset) - int64_t(skip)}});
+    offset += live;
+  }
+  // Newest first: the newest scans were taken nearest the vehicle, so their best usually
+  // bounds the search of the older trees tightly.
+  std::reverse(parts_.begin(), parts_.end());
+}
+
+void Obstacles::add_scan_tree(size_t scan) {
+  size_t begin = 0;
+  for (size_t j = 0; j < scan; ++j) begin += scan_points_[j];
+  const size_t n = scan_points_[scan];
+  Node node;
+  node.first = node.last = scan_id_[scan];
+  node.scan_points = {n};
+  if (n > 0) {
+    const double* p = data() + 3 * begin;
+    node.tree = std::make_unique<Tree>(std::vector<double>(p, p + 3 * n));
+    points_indexed_ += n;
+  }
+  forest_.push_back(std::move(node));
+  // Merge the newest `base` trees while they are of one level and the merged tree is allowed.
+  const size_t b = size_t(shape_.base);
+  const uint64_t first = scan_id_.front();
+  for (;;) {
+    if (forest_.size() < b) return;
+    const int level = forest_.back().level;
+    size_t scans = 1;
+    for (int l = 0; l <= level; ++l) scans *= b;
+    if (scans > size_t(shape_.max_tree_scans)) return;
+    const size_t from = forest_.size() - b;
+    for (size_t j = from; j < forest_.size(); ++j)
+      if (forest_[j].level != level) return;
+    Node merged;
+    merged.level = level + 1;
+    merged.last = forest_.back().last;
+    std::vector<double> pts;
+    for (size_t j = from; j < forest_.size(); ++j) {
+      const Node& m = forest_[j];
+      size_t skip = 0;
+      for (uint64_t id = m.first; id <= m.last; ++id) {
+        const size_t k = m.scan_points[id - m.first];
+        if (id < first) {
+          skip += k;  // left the window: not merged
+        } else {
+          if (merged.scan_points.empty()) merged.first = id;
+          merged.scan_points.push_back(k);
+        }
+      }
+      if (m.tree) pts.insert(pts.end(), m.tree->pts.begin() + long(3 * skip), m.tree->pts.end());
+    }
+    forest_.resize(from);
+    if (merged.scan_points.empty()) continue;  // cannot happen: the newest scan is in the window
+    if (!pts.empty()) {
+      points_indexed_ += pts.size() / 3;
+      merged.tree = std::make_unique<Tree>(std::move(pts));
+    }
+    forest_.push_back(std::move(merged));
   }
 }
 
 void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
   const size_t keep = size_t(std::max(1, keep_scans));
-  history_.push_back(scan.points_world);
-  history_id_.push_back(next_id_++);
-  while (history_.size() > keep) history_.pop_front(), history_id_.pop_front();
-  const uint64_t first = history_id_.front(), newest = history_id_.back();
+  if (scan_id_.empty()) buf_.clear(), begin_ = 0, forest_.clear();  // after set_points()
+  const size_t n = scan.points_world.size() / 3;
+  buf_.insert(buf_.end(), scan.points_world.begin(), scan.points_world.begin() + long(3 * n));
+  scan_points_.push_back(n);
+  scan_id_.push_back(next_id_++);
+  size_t expired = 0;
+  while (scan_points_.size() > keep)
+    expired += scan_points_.front(), scan_points_.pop_front(), scan_id_.pop_front();
+  begin_ += 3 * expired;
+  if (begin_ > buf_.size() - begin_) buf_.erase(buf_.begin(), buf_.begin() + long(begin_)), begin_ = 0;
+  const uint64_t first = scan_id_.front(), newest = scan_id_.back();
 
-  points_.clear();
-  for (const auto& h : history_) points_.insert(points_.end(), h.begin(), h.end());
-
-  const uint64_t group = windowed ? uint64_t(group_for(keep_scans)) : 1;
-  const bool rebuild_big = !big_from_history_ || first > big_last_ || newest - big_last_ >= group;
-  if (rebuild_big) {
-    small_.reset();
-    big_.reset();
-    if (!points_.empty()) big_ = std::make_unique<Tree>(points_);
+  if (!windowed) {
+    forest_.clear();
+    Node whole;
+    whole.level = -1;
+    whole.first = first;
+    whole.last = newest;
+    whole.scan_points.assign(scan_points_.begin(), scan_points_.end());
+    if (!empty()) whole.tree = std::make_unique<Tree>(points());
     points_indexed_ += size();
-    big_from_history_ = true;
-    big_first_ = first;
-    big_last_ = newest;
-    big_scan_points_.clear();
-    for (const auto& h : history_) big_scan_points_.push_back(h.size() / 3);
-    big_skip_ = 0;
+    forest_.push_back(std::move(whole));
   } else {
-    // The big tree's scans before `first` have left the window.
-    big_skip_ = 0;
-    for (uint64_t id = big_first_; id < first; ++id) big_skip_ += big_scan_points_[id - big_first_];
-    std::vector<double> recent;
-    for (size_t j = 0; j < history_.size(); ++j)
-      if (history_id_[j] > big_last_)
-        recent.insert(recent.end(), history_[j].begin(), history_[j].end());
-    small_.reset();
-    if (!recent.empty()) small_ = std::make_unique<Tree>(std::move(recent));
-    if (small_) points_indexed_ += small_->size();
+    while (!forest_.empty() && forest_.front().last < first) forest_.erase(forest_.begin());
+    const bool follows = !forest_.empty() && forest_.back().level >= 0 &&
+                         forest_.back().last + 1 == newest && forest_.front().first <= first;
+    if (follows || scan_id_.size() == 1) {
+      if (!follows) forest_.clear();
+      add_scan_tree(scan_id_.size() - 1);
+    } else {  // the window was indexed otherwise (windowed = false before): rebuild it
+      forest_.clear();
+      for (size_t j = 0; j < scan_id_.size(); ++j) add_scan_tree(j);
+    }
   }
+  find_parts();
   publish();
 }
 
 void Obstacles::set_points(std::vector<double> points) {
-  history_.clear();
-  history_id_.clear();
+  scan_points_.clear();
+  scan_id_.clear();
   points.resize(points.size() / 3 * 3);
-  points_ = std::move(points);
-  small_.reset();
-  big_.reset();
-  if (!points_.empty()) big_ = std::make_unique<Tree>(points_);
+  buf_ = std::move(points);
+  begin_ = 0;
+  forest_.clear();
+  Node whole;
+  whole.level = -1;
+  whole.scan_points = {size()};
+  if (!empty()) whole.tree = std::make_unique<Tree>(buf_);
   points_indexed_ += size();
-  big_from_history_ = false;
-  big_scan_points_.clear();
-  big_skip_ = 0;
+  forest_.push_back(std::move(whole));
+  find_parts();
   publish();
 }
 
@@ -315,11 +400,18 @@ std::vector<size_t> Obstacles::within(const Eigen::Vector3d& p, double r) const 
 }
 
 double Obstacles::box_distance(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const {
-  Part ps[2];
-  const size_t np = parts(ps);
   double best = kInf;
-  for (size_t j = 0; j < np && best > 0; ++j)
-    best = box_distance2(ps[j].tree->kd, ps[j].tree->pts.data(), ps[j].window.skip, lo, hi, best);
+  for (size_t j = 0; j < parts_.size() && best > 0; ++j) {
+    const Tree& t = *parts_[j].tree;
+    double g = 0;  // box-to-bounding-box distance, squared
+    for (int a = 0; a < 3; ++a) {
+      const double d =
+          std::max({0.0, t.kd.root_bbox[a].low - hi[a], lo[a] - t.kd.root_bbox[a].high});
+      g += d * d;
+    }
+    if (g >= best) continue;
+    best = box_distance2(t.kd, t.pts.data(), parts_[j].window.skip, lo, hi, best);
+  }
   return std::sqrt(best);
 }
 

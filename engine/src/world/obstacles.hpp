@@ -3,15 +3,22 @@
 // between (paper §II-A). All queries are const and thread-safe; abi() is the view filters
 // and planners get.
 //
-// With K > 2 scans kept, rebuilding one tree over all K scans at every scan cost about 60% of
-// a cave run's CPU. Instead there are two trees: a big one over the K scans of the window
-// when it was built, rebuilt every G = round(sqrt(2K)) scans, and a small one over the scans
-// that came after it, rebuilt at every scan. Points of the big tree that have left the window
-// (always a prefix of its points, scans being kept oldest first) are skipped by every query.
-// Each point is in a tree build about K/G + (G-1)/2 times instead of K (4 instead of 10 for
-// K = 10). The answers are those of one tree over the window: every query takes the minimum
-// over both trees with the first tree's best as the second's bound; indices refer to
-// points(), the window oldest first.
+// With K > 1 scans kept, rebuilding one tree over all K scans at every scan cost about 60% of
+// a cave run's CPU (session 4), and session 4's two trees (a big one rebuilt every
+// round(sqrt(2K)) scans, a small one over the newer scans) still put each point into about
+// sqrt(2K) builds: 7.4 for K = 30, 72 ms a scan, 4x the ray casting (session 8). The window is
+// now a forest (the logarithmic method of Bentley and Saxe, 1980): each scan gets a tree of
+// its own, and whenever the newest `base` trees hold the same number of scans they are
+// rebuilt as one, up to trees of `max_tree_scans` scans. A point goes into at most
+// 1 + log_base(max_tree_scans) builds (3 with the default 4 and 16), however large K is; a
+// query visits at most about K / max_tree_scans + 1 + (base - 1) log_base(max_tree_scans)
+// trees (9 for K = 30), newest first, each starting from the best found so far and skipped
+// whole when its bounding box is no nearer. bench_world --obstacles measured (4, 16) against
+// (2, 4 / 8 / 16 / 32) and (3, 9): as cheap to update as the cheapest, with queries as fast
+// as any but (2, 16) and (2, 32), whose updates cost 1.8x and 2.1x.
+// Scans that leave the window are a prefix of the oldest tree's points, skipped by every
+// query until the whole tree has left. The answers are those of one tree over the window;
+// indices refer to points(), the window oldest first.
 #ifndef CAVERN_WORLD_OBSTACLES_HPP
 #define CAVERN_WORLD_OBSTACLES_HPP
 
@@ -29,7 +36,13 @@ struct Scan;
 
 class Obstacles {
  public:
+  // How scan trees are merged (see the file comment).
+  struct Shape {
+    int base = 4;
+    int max_tree_scans = 16;
+  };
   Obstacles();
+  explicit Obstacles(Shape shape);
   ~Obstacles();
   Obstacles(const Obstacles&) = delete;
   Obstacles& operator=(const Obstacles&) = delete;
@@ -41,11 +54,15 @@ class Obstacles {
   void set_points(std::vector<double> points);
   void clear();
 
-  size_t size() const { return points_.size() / 3; }
-  bool empty() const { return points_.empty(); }
-  const std::vector<double>& points() const { return points_; }
+  size_t size() const { return (buf_.size() - begin_) / 3; }
+  bool empty() const { return size() == 0; }
+  // The window's coordinates (3 per point), contiguous; valid until the next update().
+  const double* data() const { return buf_.data() + begin_; }
+  // A copy of them (for tests and inspection).
+  std::vector<double> points() const { return {buf_.begin() + long(begin_), buf_.end()}; }
   Eigen::Vector3d point(size_t i) const {
-    return {points_[3 * i], points_[3 * i + 1], points_[3 * i + 2]};
+    const double* p = data() + 3 * i;
+    return {p[0], p[1], p[2]};
   }
 
   // Distance from p to the nearest point (+inf if empty); its index into *idx if non-null.
@@ -63,30 +80,34 @@ class Obstacles {
   // Points put into a tree build so far (the rebuild work; a window of K scans rebuilt whole
   // at every scan would be K scans' worth per scan).
   size_t points_indexed() const { return points_indexed_; }
-  // Scans between rebuilds of the big tree when `keep_scans` are kept.
-  static int group_for(int keep_scans);
+  // Trees a query visits now (at most; some are skipped by their bounding box).
+  size_t trees() const;
 
   // The C view; valid while this object lives; its contents change on update().
   const cavern_obstacles& abi() const { return abi_; }
 
  private:
   struct Tree;
+  struct Node;  // a tree over consecutive scans of the window
   struct Part;  // a tree, the prefix of its points to skip, and its offset into points()
-  size_t parts(Part* out) const;
   // Runs a nanoflann search with result set rs over every part (defined in the .cpp).
   template <class Set>
   void search(Set& rs, const Eigen::Vector3d& p) const;
+  void add_scan_tree(size_t scan);  // the window's scan-th scan, then merges
+  void find_parts();
   void publish();
 
-  std::vector<double> points_;               // the window, oldest scan first
-  std::deque<std::vector<double>> history_;  // the window's scans
-  std::deque<uint64_t> history_id_;          // their sequence numbers
+  Shape shape_;
+  // The window, oldest scan first, is buf_[begin_, end): scans leaving it only move begin_,
+  // and the buffer is compacted once the dead prefix outgrows the window (each point is
+  // moved about once, instead of the whole window at every scan).
+  std::vector<double> buf_;
+  size_t begin_ = 0;
+  std::deque<size_t> scan_points_;       // points of each scan of the window
+  std::deque<uint64_t> scan_id_;         // their sequence numbers
   uint64_t next_id_ = 0;
-  std::unique_ptr<Tree> big_, small_;
-  bool big_from_history_ = false;          // false after set_points()
-  uint64_t big_first_ = 0, big_last_ = 0;  // sequence numbers of the big tree's scans
-  std::vector<size_t> big_scan_points_;    // points per scan in the big tree, oldest first
-  size_t big_skip_ = 0;                    // leading big-tree points outside the window
+  std::vector<Node> forest_;             // oldest first; covers the window
+  std::vector<Part> parts_;              // newest first, what queries visit
   size_t points_indexed_ = 0;
   cavern_obstacles abi_{};
 };
