@@ -1,6 +1,10 @@
 // The blend of Eq. 22-23 inside the backup filter.
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+#include <iostream>
+#include <random>
+
 #include "filter_test_util.hpp"
 #include "filters/backup/backup_filter.hpp"
 
@@ -103,6 +107,71 @@ TEST(Blend, EndStateOutsideTheBackupSetGivesNegativeBarrier) {
   const auto out = run_once(f, 100.0, {0, 0, 0, 0, 8, 0});
   EXPECT_LT(out.h_T, 0.0);
   EXPECT_EQ(out.lambda, 0.0);
+}
+
+// The nominal barrier minimum with queries skipped by the Lipschitz bound (exact_steps =
+// false, every tick whose trajectory is not written) is bit for bit the minimum over every
+// step's query, and it makes fewer queries. Clouds: random ones, and adversarial ones with
+// 1-4 points a few cm from the trajectory at random steps (near-tangent dips anywhere in a
+// chunk, several competing), starting at up to 5 m/s; a bound even half too loose fails here.
+TEST(Blend, PrunedNominalMinimumEqualsEveryStepsMinimum) {
+  struct Counting {
+    const cavern_obstacles* inner;
+    size_t queries = 0;
+    cavern_obstacles abi{};
+  };
+  Fixture fx;
+  filters::BackupParams p;
+  BackupFilter f(p, fx.pred(), fx.unc, 0.01);
+  const filters::Predictor pred = fx.pred();
+  const double inflate = 0.45;  // point mass radius 0.25 + hard margin 0.2
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1), u01(0, 1);
+  size_t exact_queries = 0, pruned_queries = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const std::vector<double> x = {3 * u(rng), 3 * u(rng), 3 * u(rng),
+                                   5 * u(rng), 5 * u(rng), 2 * u(rng)};
+    const double v_hold[4] = {5 * u(rng), 5 * u(rng), u(rng), 0};
+    const bool held = trial % 2 == 1;
+    std::vector<double> pts;
+    if (trial % 3 == 0) {
+      const int n = 20 + trial % 200;
+      const double spread = 1 + 4 * (trial % 5);
+      for (int i = 0; i < 3 * n; ++i) pts.push_back(spread * u(rng));
+    } else {
+      filters::NominalTrajectory t;
+      pred.integrate(x.data(), held ? v_hold : nullptr, held ? 0.01 : 0.0,
+                     (held ? 0.01 : 0.0) + p.horizon_s, f.step(), t);
+      const int dips = 1 + int(4 * u01(rng));
+      for (int d = 0; d < dips; ++d) {
+        const size_t k = size_t(u01(rng) * double(t.steps + 1)) % (t.steps + 1);
+        Eigen::Vector3d dir(u(rng), u(rng), u(rng));
+        dir.normalize();
+        const double r = inflate + 0.1 * u01(rng);
+        for (int a = 0; a < 3; ++a) pts.push_back(t.state(k)[a] + r * dir[a]);
+      }
+    }
+    Cloud cloud(std::move(pts));
+    Counting c{cloud.abi()};
+    c.abi = *cloud.abi();
+    c.abi.ctx = &c;
+    c.abi.nearest = [](void* ctx, const double* q, size_t* i) {
+      auto* cc = static_cast<Counting*>(ctx);
+      ++cc->queries;
+      return cc->inner->nearest(cc->inner->ctx, q, i);
+    };
+    const double* v = held ? v_hold : nullptr;
+    c.queries = 0;
+    const auto a = f.evaluate(x.data(), v, 0.01, &c.abi, true);
+    exact_queries += c.queries;
+    c.queries = 0;
+    const auto b = f.evaluate(x.data(), v, 0.01, &c.abi, false);
+    pruned_queries += c.queries;
+    EXPECT_EQ(a.h_min, b.h_min) << "trial " << trial;
+    EXPECT_EQ(a.h_T, b.h_T) << "trial " << trial;
+  }
+  EXPECT_LT(pruned_queries, exact_queries / 2);
+  std::cout << "queries: " << pruned_queries << " pruned, " << exact_queries << " every step\n";
 }
 
 TEST(Blend, ParamsAreValidated) {
