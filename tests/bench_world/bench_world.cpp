@@ -57,7 +57,7 @@ int bench_monitor(size_t triangles) {
 }
 // Flies along the synthetic tube at 5 m/s with a VLP-16 at 10 Hz, keeping `keep` scans. After
 // each scan: the cost of updating the cloud, then of 150 nearest-point queries along the next
-// 1.5 m and 150 box distances of growing boxes around them (what a backup filter asks per
+// 1.5 m and, timed apart, 150 box distances of growing boxes around them (what a backup filter asks per
 // tick), both for the windowed trees and for one tree over the window (the cost before the
 // windowed trees). Every answer of the two is compared.
 int bench_obstacles(size_t triangles, int scans, int keep, cavern::Obstacles::Shape shape) {
@@ -73,7 +73,7 @@ int bench_obstacles(size_t triangles, int scans, int keep, cavern::Obstacles::Sh
   cavern::Obstacles windowed(shape), whole;
   std::deque<std::vector<double>> kept;
   cavern::Scan scan;
-  double upd_w = 0, upd_1 = 0, q_w = 0, q_1 = 0, sink = 0;
+  double upd_w = 0, upd_1 = 0, n_w = 0, n_1 = 0, b_w = 0, b_1 = 0, sink = 0;
   size_t queries = 0, mismatches = 0, points = 0;
   auto secs = [](clock::time_point a) {
     return std::chrono::duration<double>(clock::now() - a).count();
@@ -100,12 +100,15 @@ int bench_obstacles(size_t triangles, int scans, int keep, cavern::Obstacles::Sh
     for (int which = 0; which < 2; ++which) {
       const cavern::Obstacles& o = which ? whole : windowed;
       a = clock::now();
+      for (int i = 0; i < 150; ++i) sink += o.nearest(p0 + 0.01 * i * dir);
+      (which ? n_1 : n_w) += secs(a);
+      a = clock::now();
       for (int i = 0; i < 150; ++i) {
         const Eigen::Vector3d q = p0 + 0.01 * i * dir;
         const Eigen::Vector3d half = Eigen::Vector3d::Constant(0.002 * i);
-        sink += o.nearest(q) + o.box_distance(q - half, q + half);
+        sink += o.box_distance(q - half, q + half);
       }
-      (which ? q_1 : q_w) += secs(a);
+      (which ? b_1 : b_w) += secs(a);
     }
     for (int i = 0; i < 150; i += 10) {
       const Eigen::Vector3d q = p0 + 0.01 * i * dir;
@@ -114,14 +117,16 @@ int bench_obstacles(size_t triangles, int scans, int keep, cavern::Obstacles::Sh
           windowed.box_distance(q - half, q + half) != whole.box_distance(q - half, q + half))
         ++mismatches;
     }
-    queries += 300;
+    queries += 150;
   }
   std::cout << "obstacles: " << scans << " scans, " << keep << " kept (mean " << points / scans
             << " points), " << triangles << "-triangle tube\n"
             << "  update per scan: windowed " << 1e3 * upd_w / scans << " ms, one tree "
             << 1e3 * upd_1 / scans << " ms (ratio " << upd_w / upd_1 << ")\n"
-            << "  query (nearest or box distance): windowed " << 1e6 * q_w / queries
-            << " us, one tree " << 1e6 * q_1 / queries << " us (ratio " << q_w / q_1 << ")\n"
+            << "  nearest (150 along a line): windowed " << 1e6 * n_w / queries
+            << " us, one tree " << 1e6 * n_1 / queries << " us (ratio " << n_w / n_1 << ")\n"
+            << "  box distance (150 growing boxes): windowed " << 1e6 * b_w / queries
+            << " us, one tree " << 1e6 * b_1 / queries << " us (ratio " << b_w / b_1 << ")\n"
             << "  answers that differ: " << mismatches << " (checksum " << sink << ")\n";
   return mismatches == 0 ? 0 : 1;
 }

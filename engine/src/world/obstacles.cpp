@@ -1,6 +1,7 @@
 #include "world/obstacles.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <nanoflann.hpp>
@@ -192,6 +193,20 @@ struct Obstacles::Node {
   std::vector<size_t> scan_points;  // points per scan, oldest first
 };
 
+namespace {
+// The point the calling thread's last nearest() query found, per cloud state: consecutive
+// queries (a trajectory's steps) are near one another, so its distance to the new query
+// point bounds the answer tightly from the start and every tree is searched with it. The
+// bound is an actual point's distance, computed as nanoflann's L2_Simple_Adaptor does, so
+// the answer is the same as without it. States are numbered across all objects.
+std::atomic<uint64_t> g_states{0};
+struct LastNearest {
+  uint64_t state = 0;
+  size_t idx = 0;
+};
+thread_local LastNearest t_last;
+}  // namespace
+
 Obstacles::Obstacles() : Obstacles(Shape{}) {}
 
 Obstacles::Obstacles(Shape shape) : shape_(shape) {
@@ -210,6 +225,7 @@ Obstacles::~Obstacles() = default;
 size_t Obstacles::trees() const { return parts_.size(); }
 
 void Obstacles::publish() {
+  state_ = ++g_states;
   abi_.count = size();
   abi_.points = data();
 }
@@ -368,7 +384,18 @@ void Obstacles::clear() { set_points({}); }
 
 double Obstacles::nearest(const Eigen::Vector3d& p, size_t* idx) const {
   NearestSet rs;
+  if (t_last.state == state_ && t_last.idx < size()) {
+    const double* q = data() + 3 * t_last.idx;
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double diff = p[a] - q[a];
+      d2 += diff * diff;
+    }
+    rs.best = d2;
+    rs.idx = t_last.idx;
+  }
   search(rs, p);
+  if (std::isfinite(rs.best)) t_last = {state_, rs.idx};
   if (idx) *idx = rs.idx;
   return std::sqrt(rs.best);
 }

@@ -109,6 +109,7 @@ class Obstacles {
   std::vector<Node> forest_;             // oldest first; covers the window
   std::vector<Part> parts_;              // newest first, what queries visit
   size_t points_indexed_ = 0;
+  uint64_t state_ = 0;  // changes at every update (see nearest())
   cavern_obstacles abi_{};
 };
 
