@@ -168,47 +168,6 @@ void BackupFilter::sampled_tube(const double* x_hat, const double* v_hold, doubl
   f.ok = true;
 }
 
-// The distance to the cloud is 1-Lipschitz in the position, so a chunk of steps whose
-// positions lie within R of its middle step's has h >= h(middle) - R at every step. Chunks are
-// visited by increasing bound and refined (every step queried) only while the bound is below
-// the smallest h found so far: the minimum is the one every step's query gives (a margin of
-// 1e-9 m covers rounding), with a fraction of the queries. Skipped steps keep the bound.
-void BackupFilter::nominal_min(const cavern_obstacles* obs, double inflate, Work& w,
-                               Evaluation& ev) const {
-  constexpr size_t kChunk = 8;
-  constexpr double kRounding = 1e-9;
-  const size_t steps = w.nom.steps;
-  w.chunks.clear();
-  for (size_t c = 0; c <= steps; c += kChunk) {
-    const size_t e = std::min(steps, c + kChunk - 1), m = (c + e) / 2;
-    const double* pm = w.nom.state(m);
-    double r2 = 0;
-    for (size_t k = c; k <= e; ++k) {
-      const double* pk = w.nom.state(k);
-      const double dx = pk[0] - pm[0], dy = pk[1] - pm[1], dz = pk[2] - pm[2];
-      r2 = std::max(r2, dx * dx + dy * dy + dz * dz);
-    }
-    const double hm = cloud_barrier(obs, pm, inflate);
-    w.h[m] = hm;
-    ev.h_min = std::min(ev.h_min, hm);
-    w.chunks.push_back({hm - std::sqrt(r2) - kRounding, c});
-  }
-  std::sort(w.chunks.begin(), w.chunks.end());
-  for (const auto& [bound, c] : w.chunks) {
-    const size_t e = std::min(steps, c + kChunk - 1), m = (c + e) / 2;
-    if (!(bound < ev.h_min)) {
-      for (size_t k = c; k <= e; ++k)
-        if (k != m) w.h[k] = bound;
-      continue;
-    }
-    for (size_t k = c; k <= e; ++k) {
-      if (k == m) continue;
-      w.h[k] = cloud_barrier(obs, w.nom.state(k), inflate);
-      ev.h_min = std::min(ev.h_min, w.h[k]);
-    }
-  }
-}
-
 BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const double* v_hold,
                                                 double t_hold, const cavern_obstacles* obs,
                                                 bool exact_steps) {
@@ -237,7 +196,7 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
         ev.h_min = std::min(ev.h_min, w.h[k]);
       }
     } else {
-      nominal_min(obs, inflate, w, ev);
+      ev.h_min = min_cloud_barrier(obs, w.nom, 0, inflate, w.chunks, w.h.data());
     }
     ev.h_b = pred_.backup_set(w.nom.final_state());
   } else {

@@ -17,13 +17,10 @@
 //     the sound mode does not rely on continuity at all;
 //  3. lambda = 1 - exp(-3 h_T / delta_m) (Eq. 23; 0 when h_T <= 0), and
 //     v_safe = lambda v_in + (1 - lambda) v_b(x_hat) (Eq. 22); yaw rate blended the same way.
-// Step 2 queries the cloud at the middle step of each chunk of 8 steps first: h is
-// 1-Lipschitz in the position, so h(middle) minus the chunk's farthest position from the
-// middle bounds the chunk below, and only chunks whose bound is below the smallest h found
-// so far are queried step by step. min_k h is exactly the all-steps minimum, for 29% of the
-// queries in Blend.PrunedNominalMinimumEqualsEveryStepsMinimum and 0.44x the filter CPU in a
-// 120 s paper-cave run (every step is queried on the ticks whose trajectory is written,
-// traj_every, so that the saved h values are exact).
+// Step 2 skips the queries that cannot lower min_k h (prediction.hpp: min_cloud_barrier, a
+// Lipschitz bound per chunk of 8 steps); the minimum is the all-steps one, for 0.44x the
+// filter CPU in a 120 s paper-cave run. Every step is queried on the ticks whose trajectory
+// is written (traj_every and the host's request), so that the saved h values are exact.
 //
 // Robust mode (robust = true): step 1 becomes the rigorous interval enclosure of
 // interval_flow.hpp (read its header for the argument and its limits: it encloses the flow
@@ -209,8 +206,6 @@ class BackupFilter {
   // tube = sampled: fills w.ivl (boxes, h_b over the runs) from the corner runs.
   void sampled_tube(const double* x_hat, const double* v_hold, double t_hold, Work& w) const;
   void write_traj(cavern_filter_output& out) const;
-  // Nominal: the trajectory's smallest h, with queries skipped where they cannot lower it.
-  void nominal_min(const cavern_obstacles* obs, double inflate, Work& w, Evaluation& ev) const;
 
   Params p_;
   Predictor pred_;

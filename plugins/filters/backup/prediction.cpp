@@ -11,6 +11,42 @@ size_t steps_for(double duration, double h) {
   return static_cast<size_t>(std::ceil(r * (1.0 - 1e-9)));
 }
 
+double min_cloud_barrier(const cavern_obstacles* obs, const NominalTrajectory& t, size_t k0,
+                         double inflate, std::vector<std::pair<double, size_t>>& chunks,
+                         double* h) {
+  constexpr size_t kChunk = 8;
+  constexpr double kRounding = 1e-9;
+  const size_t steps = t.steps;
+  double best = INFINITY;
+  chunks.clear();
+  for (size_t c = std::min(k0, steps); c <= steps; c += kChunk) {
+    const size_t e = std::min(steps, c + kChunk - 1), m = (c + e) / 2;
+    const double* pm = t.state(m);
+    double r2 = 0;
+    for (size_t k = c; k <= e; ++k) {
+      const double* pk = t.state(k);
+      const double dx = pk[0] - pm[0], dy = pk[1] - pm[1], dz = pk[2] - pm[2];
+      r2 = std::max(r2, dx * dx + dy * dy + dz * dz);
+    }
+    const double hm = cloud_barrier(obs, pm, inflate);
+    if (h) h[m] = hm;
+    best = std::min(best, hm);
+    chunks.push_back({hm - std::sqrt(r2) - kRounding, c});
+  }
+  std::sort(chunks.begin(), chunks.end());
+  for (const auto& [bound, c] : chunks) {
+    const size_t e = std::min(steps, c + kChunk - 1), m = (c + e) / 2;
+    const bool skip = !(bound < best);
+    for (size_t k = c; k <= e; ++k) {
+      if (k == m) continue;
+      const double hk = skip ? bound : cloud_barrier(obs, t.state(k), inflate);
+      if (h) h[k] = hk;
+      if (!skip) best = std::min(best, hk);
+    }
+  }
+  return best;
+}
+
 namespace {
 
 double kin_component(const cavern_kinematics& k, int which, int axis) {

@@ -53,9 +53,7 @@ Gatekeeper::Gatekeeper(const Params& p, Predictor pred, double control_dt)
 double Gatekeeper::barrier(const NominalTrajectory& t, size_t k0,
                            const cavern_obstacles* obs) const {
   const double inflate = pred_.radius() + p_.hard_margin_m;
-  double h = INFINITY;
-  for (size_t k = std::min(k0, t.steps); k <= t.steps; ++k)
-    h = std::min(h, cloud_barrier(obs, t.state(k), inflate));
+  double h = min_cloud_barrier(obs, t, k0, inflate, chunks_);
   if (pred_.backup_set(t.final_state()) < 0) h = std::min(h, -1e-12);
   return h;
 }

@@ -64,6 +64,7 @@ class Gatekeeper {
   double control_dt_ = 0.01;
   double h_ = 0.01;
   NominalTrajectory committed_, candidate_;
+  mutable std::vector<std::pair<double, size_t>> chunks_;  // min_cloud_barrier scratch
   bool has_commit_ = false;
   bool committed_now_ = false;
   double t_commit_ = 0;
