@@ -222,7 +222,7 @@ def plot_run(d, out, fmt, plt):
 
 PREFERRED = ["collided", "collisions", "min_clearance_m", "min_cloud_distance_m", "min_barrier",
              "mean_desired_speed_mps", "mean_speed_mps", "max_speed_mps", "intervention_mean",
-             "coverage", "explored_time_s", "distance_flown_m", "plugin_faults",
+             "coverage", "explored_time_s", "outside_cave_s", "distance_flown_m", "plugin_faults",
              "filter_call_us.p50", "filter_call_us.p99", "filter_call_us.max", "rtf",
              "sim_time_s", "wall_time_s"]
 SKIP = {"seed", "cavern_version", "scans", "scans_saved"}

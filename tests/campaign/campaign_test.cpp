@@ -1,5 +1,6 @@
 // `cavern compare`: isolation of faulty runs, resumption, --jobs independence, sharding.
 #include "campaign/campaign.hpp"
+#include "campaign/report.hpp"
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -215,6 +216,37 @@ TEST(Campaign, ExpectationsGateCanFail) {
   CliResult r2 = run_cavern("compare '" + (dir / "c.json") + "' --out '" + (dir / "o") +
                             "' --check '" + (dir / "e2.json") + "'");
   EXPECT_EQ(r2.code, 0) << r2.out;
+}
+
+// The comparison tables carry outside_cave_s (seconds flown outside a generated cave's free
+// space, null without a cave): per-variant stats over the runs that have it, a CSV column, a
+// Markdown column ("-" where no run has it).
+TEST(Campaign, ComparisonReportsTimeOutsideTheCave) {
+  TempDir dir;
+  write_campaign(dir, basic_variants());
+  const Campaign c = load_campaign(dir / "c.json");
+  double v = 0;
+  for (const auto& r : c.runs) {
+    Json s{{"collided", false}, {"collisions", 0}, {"sim_time_s", 2.0}};
+    s["outside_cave_s"] = r.variant == "pass" ? Json(v += 3) : Json(nullptr);
+    const std::string run_dir = dir / ("out/" + r.rel_dir());
+    std::filesystem::create_directories(run_dir);
+    write_text(run_dir + "/summary.json", s.dump());
+  }
+  const Report rep = aggregate(c, dir / "out");
+  int checked = 0;
+  for (const auto& row : rep.json["table"]) {
+    if (row["variant"] == "pass") {
+      ASSERT_TRUE(row["metrics"].contains("outside_cave_s"));
+      EXPECT_GT(row["metrics"]["outside_cave_s"]["mean"].get<double>(), 0);
+      ++checked;
+    } else {
+      EXPECT_FALSE(row["metrics"].contains("outside_cave_s"));
+    }
+  }
+  EXPECT_EQ(checked, 2);  // two scenarios
+  EXPECT_NE(rep.csv.find(",outside_cave_s"), std::string::npos);
+  EXPECT_NE(rep.markdown.find("| outside cave s |"), std::string::npos);
 }
 
 TEST(Campaign, BadCampaignFilesAreBadInput) {

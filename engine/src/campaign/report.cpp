@@ -82,7 +82,8 @@ const std::vector<std::string>& report_metrics() {
   static const std::vector<std::string> m = {
       "min_clearance_m", "min_cloud_distance_m", "min_barrier",       "mean_desired_speed_mps",
       "mean_speed_mps",  "max_speed_mps",        "intervention_mean", "coverage",
-      "explored_time_s", "distance_flown_m",     "plugin_faults",     "sim_time_s"};
+      "explored_time_s", "distance_flown_m",     "plugin_faults",     "sim_time_s",
+      "outside_cave_s"};
   return m;
 }
 
@@ -207,8 +208,8 @@ Report aggregate(const Campaign& c, const std::string& out_dir) {
       md << "\n## " << cur << "\n\n";
       md << "| variant | runs | collided | P(coll) ≤ | min clearance m | min cloud dist m | "
             "min h_T m | mean v_des m/s | mean v m/s | intervention | coverage | explored s | "
-            "filter µs |\n";
-      md << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+            "outside cave s | filter µs |\n";
+      md << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     }
     md << "| " << row.variant << " | " << row.ok;
     if (row.failed || row.missing)
@@ -219,6 +220,7 @@ Report aggregate(const Campaign& c, const std::string& out_dir) {
        << cell(row, "min_barrier") << " | " << cell(row, "mean_desired_speed_mps") << " | "
        << cell(row, "mean_speed_mps") << " | " << cell(row, "intervention_mean") << " | "
        << cell(row, "coverage") << " | " << cell(row, "explored_time_s") << " | "
+       << cell(row, "outside_cave_s") << " | "
        << (row.metrics.count("filter_call_us/p50") ? fmt(row.metrics.at("filter_call_us/p50").mean)
                                                    : "-")
        << " |\n";
