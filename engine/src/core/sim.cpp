@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "cavern/sdk.hpp"
@@ -86,8 +87,18 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(k, v.size() - 1)];
 }
 
+// Rows written straight to a file of the run folder (which is renamed only when complete),
+// so that a long run's memory does not grow with its timeseries.
 class Csv {
  public:
+  explicit Csv(fs::path path) : path_(std::move(path)), out_(path_, std::ios::binary) {
+    if (!out_) throw RuntimeError(located(path_.string(), "", "cannot create file"));
+  }
+  std::ostream& stream() { return out_; }
+  void close() {
+    out_.close();
+    if (!out_) throw RuntimeError(located(path_.string(), "", "write failed"));
+  }
   void header(const std::vector<std::string>& cols) {
     for (size_t i = 0; i < cols.size(); ++i) out_ << (i ? "," : "") << cols[i];
     out_ << '\n';
@@ -106,14 +117,14 @@ class Csv {
     out_ << '\n';
     first_ = true;
   }
-  std::string str() const { return out_.str(); }
 
  private:
   void sep() {
     if (!first_) out_ << ',';
     first_ = false;
   }
-  std::ostringstream out_;
+  fs::path path_;
+  std::ofstream out_;
   bool first_ = true;
 };
 
@@ -261,13 +272,11 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   // stall the loop while it copies.
   std::vector<cavern_traj_sample> traj(512);
   const bool write_traj = sc.output.traj_every > 0 && !filters.empty();
-  const fs::path traj_path = work_dir / "filter" / "trajectories.csv";
-  std::ofstream traj_csv;
+  std::optional<Csv> traj_file;
   if (write_traj) {
     fs::create_directories(work_dir / "filter");
-    traj_csv.open(traj_path, std::ios::binary);
-    if (!traj_csv) throw RuntimeError(located(traj_path.string(), "", "cannot create file"));
-    traj_csv << "tick,t,k,ts,x,y,z,lo_x,lo_y,lo_z,hi_x,hi_y,hi_z,h\n";
+    traj_file.emplace(work_dir / "filter" / "trajectories.csv");
+    traj_file->stream() << "tick,t,k,ts,x,y,z,lo_x,lo_y,lo_z,hi_x,hi_y,hi_z,h\n";
   }
 
   // ---- metrics
@@ -281,7 +290,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   double sum_speed = 0, sum_des = 0, sum_interv = 0;
   long n_log = 0, n_interv = 0;
   std::vector<double> filter_us;
-  filter_us.reserve(static_cast<size_t>(total_steps / ratio + 1));
+  filter_us.reserve(std::min<size_t>(static_cast<size_t>(total_steps / ratio + 1), 1u << 20));
   double cpu_physics = 0, cpu_filters = 0, cpu_planner = 0, cpu_io = 0, cpu_mapping = 0;
   long scans_saved = 0;
 
@@ -320,7 +329,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   Obstacles free_index;
   if (!free_c.empty()) free_index.set_points(free_c);
   double outside_s = 0, first_outside_t = kNaN;
-  Csv ts;
+  Csv ts(work_dir / "timeseries.csv");
   {
     std::vector<std::string> cols = {"t", "x", "y", "z", "vx", "vy", "vz", "speed"};
     if (att >= 0) cols.insert(cols.end(), {"roll", "pitch", "yaw"});
@@ -331,7 +340,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
                  "backup_active", "cloud_dist_m", "clearance_m", "collided",      "coverage"});
     ts.header(cols);
   }
-  std::ostringstream timing_csv;
+  Csv timing(work_dir / "timing.csv");
+  std::ostream& timing_csv = timing.stream();
   timing_csv << "t,filter_us\n";
 
   // RK4 on the plant with the input and disturbance held over the step.
@@ -451,6 +461,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
         if (fout.backup_active >= 0) backup_active = std::max(backup_active, fout.backup_active);
         if (want_traj && fout.traj_count > 0) {
           const double q0 = process_cpu_s();
+          std::ostream& traj_csv = traj_file->stream();
           for (uint32_t k = 0; k < std::min(fout.traj_count, fout.traj_capacity); ++k) {
             const auto& s = traj[k];
             traj_csv << tick << ',' << format_double(t) << ',' << k << ',' << format_double(s.t);
@@ -571,16 +582,13 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   // ---------------- outputs
   const double io0 = process_cpu_s();
   if (pvt->save_map) pvt->save_map(planner.self(), (work_dir / "map.bt").string().c_str());
-  write_file_atomic((work_dir / "timeseries.csv").string(), ts.str());
-  write_file_atomic((work_dir / "timing.csv").string(), timing_csv.str());
+  ts.close();
+  timing.close();
   {
     Json r = sc.resolved();
     write_file_atomic((work_dir / "scenario.json").string(), r.dump(2) + "\n");
   }
-  if (write_traj) {
-    traj_csv.close();
-    if (!traj_csv) throw RuntimeError(located(traj_path.string(), "", "write failed"));
-  }
+  if (traj_file) traj_file->close();
   cpu_io += process_cpu_s() - io0;
 
   GroundTruth ms = sensing->monitor();
