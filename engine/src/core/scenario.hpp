@@ -77,8 +77,9 @@ struct Scenario {
   std::vector<PluginSpec> filters;
   std::optional<Json> lidar;  // validated by the LIDAR's own table
   int keep_scans = 1;         // sensors.obstacles.keep_scans: scans in the filters' cloud
-  // sensors.obstacles.index: "windowed" (two KD-trees, cheap updates) or "single" (one tree
-  // rebuilt over the window at every scan: queries about 1.25-1.4x faster, updates 2.5x dearer).
+  // sensors.obstacles.index: "windowed" (a forest of scan trees, cheap updates) or "single"
+  // (one tree rebuilt over the window at every scan: queries about 2x faster, updates 2.3x
+  // dearer with 10 scans kept, 11x with 30).
   std::string obstacle_index = "windowed";
   EstimateBound estimate;
   DisturbanceConfig disturbance;
