@@ -78,7 +78,7 @@ struct Scenario {
   std::optional<Json> lidar;  // validated by the LIDAR's own table
   int keep_scans = 1;         // sensors.obstacles.keep_scans: scans in the filters' cloud
   // sensors.obstacles.index: "windowed" (a forest of scan trees, cheap updates) or "single"
-  // (one tree rebuilt over the window at every scan: queries about 2x faster, updates 2.3x
+  // (one tree rebuilt over the window at every scan: queries about 2x faster, updates 6x
   // dearer with 10 scans kept, 11x with 30).
   std::string obstacle_index = "windowed";
   EstimateBound estimate;
