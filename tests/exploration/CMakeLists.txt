@@ -18,3 +18,10 @@ if(benchmark_FOUND)
                              ${PROJECT_SOURCE_DIR}/plugins)
   set_target_properties(cavern_bench_mapping PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 endif()
+
+# A* on a run's saved map.bt, the memo of cell states against reading the map per lookup.
+add_executable(cavern_bench_astar bench_astar.cpp ${CAVERN_FRONTIER_EXPLORER_SOURCES})
+target_link_libraries(cavern_bench_astar PRIVATE cavern_sdk cavern_warnings octomap octomath)
+target_include_directories(cavern_bench_astar PRIVATE ${PROJECT_SOURCE_DIR}/tests
+                           ${PROJECT_SOURCE_DIR}/plugins)
+set_target_properties(cavern_bench_astar PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

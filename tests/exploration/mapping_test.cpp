@@ -113,6 +113,31 @@ TEST(InsertPolicy, RangeCapAndMisses) {
   EXPECT_FALSE(m.known({30, 2, 2}));
 }
 
+// load() reads back what save() wrote (the same cells and states), and refuses a file that is
+// not a map or is of another resolution.
+TEST(OctoMapper, SaveThenLoadGivesTheSameCells) {
+  cavern::test::TempDir dir;
+  OctoMapper m(MapParams{});
+  for (int x = 0; x < 6; ++x)
+    for (int y = 0; y < 4; ++y)
+      m.set_cell({x, y, 0}, (x + y) % 3 ? CellState::Free : CellState::Occupied);
+  const std::string path = dir / "m.bt";
+  m.save(path);
+  OctoMapper back(MapParams{});
+  back.load(path);
+  EXPECT_EQ(back.known_cells(), m.known_cells());
+  EXPECT_EQ(back.state({7, 7, 7}), CellState::Unknown);
+  MapParams coarse;
+  coarse.resolution_m = 0.4;
+  OctoMapper other(coarse);
+  EXPECT_THROW(other.load(path), std::runtime_error);
+  {
+    std::ofstream f(dir / "not.bt");
+    f << "hello\n";
+  }
+  EXPECT_THROW(back.load(dir / "not.bt"), std::runtime_error);
+}
+
 TEST(Plugin, AdapterPlansSavesAndReports) {
   using cavern::plugins::FrontierExplorer;
   auto params = FrontierExplorer::param_table().parse_text(R"({"insert_policy": "dedup"})");

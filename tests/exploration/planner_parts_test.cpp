@@ -4,6 +4,7 @@
 
 #include <map>
 #include <queue>
+#include <iostream>
 #include <random>
 #include <set>
 
@@ -443,6 +444,59 @@ TEST(AStar, TightPassagesOnlyWhereNeeded) {
   // The cost is the length plus (tight_cost - 1) x the length of the steps into tight cells,
   // so it is at least the length: the same path is found when the gap is wide enough at once.
   EXPECT_GT(r.length_m, 24 * 0.2);
+}
+
+// The memo of cell states changes nothing: random cluttered rooms, several targets per AStar
+// object (as in one replan), the same paths, outcomes and expansions with and without it.
+TEST(AStar, MemoOfCellStatesGivesTheSameSearches) {
+  std::mt19937_64 rng(5);
+  size_t found = 0, expansions = 0;
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int room = 0; room < 4; ++room) {
+    HashGrid g(0.2);
+    for (int x = -1; x <= 40; ++x)
+      for (int y = -1; y <= 25; ++y)
+        for (int z = -1; z <= 8; ++z) {
+          // A partition at x = 20: open through a gap in even rooms, closed in odd ones.
+          const bool gap = room % 2 == 0 && y >= 10 && y < 15 && z >= 2 && z < 7;
+          const bool wall = x < 0 || x >= 40 || y < 0 || y >= 25 || z < 0 || z >= 8 ||
+                            (x == 20 && !gap);
+          const double r = u(rng);
+          if (wall || r < 0.004)
+            g.set({x, y, z}, CellState::Occupied);
+          else if (r < 0.97)
+            g.set({x, y, z}, CellState::Free);  // the rest stays unknown
+        }
+    AStarParams p;
+    p.clearance_m = 0.45;
+    p.tight_clearance_m = 0.25;
+    p.goal_tolerance_m = 0.4;
+    p.max_expansions = 20000;
+    std::vector<AStarResult> with[2];
+    for (int memo = 0; memo < 2; ++memo) {
+      p.memo_states = memo == 1;
+      AStar a(g, p);
+      std::mt19937_64 pick(room);
+      for (int t = 0; t < 6; ++t) {
+        const Vec3 s = g.center({2, 2, 4});
+        const Vec3 goal = g.center({int(5 + 34 * u(pick)), int(2 + 21 * u(pick)), 4});
+        with[memo].push_back(a.plan(s, goal));
+      }
+    }
+    for (size_t t = 0; t < with[0].size(); ++t) {
+      found += with[0][t].found ? 1 : 0;
+      expansions += with[0][t].expansions;
+      EXPECT_EQ(with[0][t].found, with[1][t].found);
+      EXPECT_EQ(with[0][t].exhausted, with[1][t].exhausted);
+      EXPECT_EQ(with[0][t].expansions, with[1][t].expansions);
+      EXPECT_EQ(with[0][t].cells, with[1][t].cells);
+    }
+  }
+  // Searches that succeed and searches that do not, of some size.
+  EXPECT_GE(found, 8u);
+  EXPECT_LE(found, 23u);
+  EXPECT_GT(expansions, 10000u);
+  std::cout << found << " of 24 found, " << expansions << " expansions\n";
 }
 
 }  // namespace

@@ -65,6 +65,13 @@ AStar::AStar(const OccupancyQuery& q, const AStarParams& p)
   for (const auto& e : b) ball_dist_.push_back(e.first);
 }
 
+CellState AStar::state(const GridKey& k) {
+  if (!p_.memo_states) return q_.state(k);
+  uint8_t& s = states_[pack(k)];
+  if (s == 0) s = static_cast<uint8_t>(static_cast<uint8_t>(q_.state(k)) + 1);
+  return static_cast<CellState>(s - 1);
+}
+
 int AStar::clearance_class(const GridKey& k, bool relaxed) {
   uint8_t& c = cache_[pack(k)];
   const int shift = relaxed ? 2 : 0;
@@ -72,13 +79,13 @@ int AStar::clearance_class(const GridKey& k, bool relaxed) {
   int cls = 2;
   if (relaxed) {
     for (const auto& d : ball_relaxed_)
-      if (q_.state(k + d) == CellState::Occupied) {
+      if (state(k + d) == CellState::Occupied) {
         cls = 0;
         break;
       }
   } else {
     for (size_t i = 0; i < ball_.size(); ++i)
-      if (q_.state(k + ball_[i]) == CellState::Occupied) {
+      if (state(k + ball_[i]) == CellState::Occupied) {
         cls = tight_ && ball_dist_[i] >= p_.tight_clearance_m ? 1 : 0;
         break;
       }
@@ -88,7 +95,7 @@ int AStar::clearance_class(const GridKey& k, bool relaxed) {
 }
 
 int AStar::traversable(const GridKey& k, const Vec3& start, const Vec3& goal) {
-  const CellState s = q_.state(k);
+  const CellState s = state(k);
   if (s == CellState::Occupied) return 0;
   const Vec3 c = q_.center(k);
   const bool near_start = dist(c, start) <= p_.start_relax_m;

@@ -31,6 +31,7 @@ struct AStarParams {
   size_t max_expansions = 200000;
   double tight_clearance_m = 0.0;  // > 0 and < clearance_m: narrower cells allowed, at a cost
   double tight_cost = 3.0;         // step cost factor (>= 1) into such a cell
+  bool memo_states = true;  // false: read the map at every lookup (bench_astar's baseline)
 };
 
 struct AStarResult {
@@ -56,6 +57,9 @@ class AStar {
  private:
   // 0 = blocked, 1 = tight, 2 = clear
   int traversable(const GridKey& k, const Vec3& start, const Vec3& goal);
+  // The map's state of k, looked up once per AStar object (the map does not change while it
+  // lives): a clearance check reads a ball of ~300 cells and neighbouring cells' balls overlap.
+  CellState state(const GridKey& k);
   const OccupancyQuery& q_;
   AStarParams p_;
   bool tight_;
@@ -63,6 +67,7 @@ class AStar {
   std::vector<double> ball_dist_;  // cube distance of each ball_ cell (ascending)
   std::unordered_map<uint64_t, uint8_t, PackedHash>
       cache_;  // bits 0-1: class + 1 (0 = not computed); bits 2-3: relaxed class + 1
+  std::unordered_map<uint64_t, uint8_t, PackedHash> states_;  // CellState + 1 (0 = not read)
 };
 
 // Distance from a point to the cube of cell k.

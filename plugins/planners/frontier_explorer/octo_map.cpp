@@ -4,6 +4,7 @@
 #include <time.h>
 
 #include <cstdio>
+#include <cmath>
 #include <filesystem>
 #include <stdexcept>
 #include <unordered_set>
@@ -208,6 +209,17 @@ void OctoMapper::save(const std::string& path) const {
   const std::string tmp = path + ".tmp";
   if (!impl_->tree.writeBinaryConst(tmp)) throw std::runtime_error("cannot write " + tmp);
   std::filesystem::rename(tmp, path);
+}
+
+void OctoMapper::load(const std::string& path) {
+  auto& tree = impl_->tree;
+  if (!tree.readBinary(path)) throw std::runtime_error(path + ": not an OctoMap .bt file");
+  if (std::fabs(tree.getResolution() - p_.resolution_m) > 1e-9)
+    throw std::runtime_error(path + ": resolution " + std::to_string(tree.getResolution()) +
+                             " m, expected " + std::to_string(p_.resolution_m) + " m");
+  impl_->saturated.clear();
+  impl_->changed.clear();
+  impl_->changed_occ.clear();
 }
 
 size_t OctoMapper::num_nodes() const { return impl_->tree.size(); }

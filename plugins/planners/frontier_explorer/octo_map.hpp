@@ -81,6 +81,8 @@ class OctoMapper : public OccupancyQuery {
   std::vector<std::pair<GridKey, CellState>> known_cells() const;
 
   void save(const std::string& path) const;  // OctoMap .bt (written to path.tmp, renamed)
+  // Replaces the map by an OctoMap .bt file (a run's map.bt) of the same resolution.
+  void load(const std::string& path);
   size_t num_nodes() const;
   size_t memory_bytes() const;
   const MapParams& params() const { return p_; }
