@@ -235,11 +235,12 @@ void Obstacles::publish() {
 }
 
 namespace {
-// The squared distance from p to a tree's bounding box: no point of the tree is nearer.
-double bbox_gap2(const KD& kd, const Eigen::Vector3d& p) {
+// The squared distance from the box [lo, hi] (a point when lo = hi) to a tree's bounding
+// box: no point of the tree is nearer.
+double bbox_gap2(const KD& kd, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   double s = 0;
   for (int a = 0; a < 3; ++a) {
-    const double g = std::max({0.0, kd.root_bbox[a].low - p[a], p[a] - kd.root_bbox[a].high});
+    const double g = std::max({0.0, kd.root_bbox[a].low - hi[a], lo[a] - kd.root_bbox[a].high});
     s += g * g;
   }
   return s;
@@ -251,7 +252,7 @@ void Obstacles::search(Set& rs, const Eigen::Vector3d& p) const {
   for (const Part& part : parts_) {
     // Skipping a tree no nearer than the current worst keeps every result set's answer: each
     // accepts only points strictly nearer than worstDist().
-    if (bbox_gap2(part.tree->kd, p) >= rs.worstDist()) continue;
+    if (bbox_gap2(part.tree->kd, p, p) >= rs.worstDist()) continue;
     static_cast<Window&>(rs) = part.window;
     part.tree->kd.findNeighbors(rs, p.data(), nanoflann::SearchParams());
   }
@@ -327,6 +328,19 @@ void Obstacles::add_scan_tree(size_t scan) {
   }
 }
 
+void Obstacles::index_whole_window(uint64_t first, uint64_t last,
+                                   std::vector<size_t> scan_points) {
+  forest_.clear();
+  Node whole;
+  whole.level = -1;
+  whole.first = first;
+  whole.last = last;
+  whole.scan_points = std::move(scan_points);
+  if (!empty()) whole.tree = std::make_unique<Tree>(points(), Tree::kWholeLeaf);
+  points_indexed_ += size();
+  forest_.push_back(std::move(whole));
+}
+
 void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
   const size_t keep = size_t(std::max(1, keep_scans));
   if (scan_id_.empty()) buf_.clear(), begin_ = 0, forest_.clear();  // after set_points()
@@ -342,15 +356,8 @@ void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
   const uint64_t first = scan_id_.front(), newest = scan_id_.back();
 
   if (!windowed) {
-    forest_.clear();
-    Node whole;
-    whole.level = -1;
-    whole.first = first;
-    whole.last = newest;
-    whole.scan_points.assign(scan_points_.begin(), scan_points_.end());
-    if (!empty()) whole.tree = std::make_unique<Tree>(points(), Tree::kWholeLeaf);
-    points_indexed_ += size();
-    forest_.push_back(std::move(whole));
+    index_whole_window(first, newest,
+                       std::vector<size_t>(scan_points_.begin(), scan_points_.end()));
   } else {
     while (!forest_.empty() && forest_.front().last < first) forest_.erase(forest_.begin());
     const bool follows = !forest_.empty() && forest_.back().level >= 0 &&
@@ -373,13 +380,7 @@ void Obstacles::set_points(std::vector<double> points) {
   points.resize(points.size() / 3 * 3);
   buf_ = std::move(points);
   begin_ = 0;
-  forest_.clear();
-  Node whole;
-  whole.level = -1;
-  whole.scan_points = {size()};
-  if (!empty()) whole.tree = std::make_unique<Tree>(buf_, Tree::kWholeLeaf);
-  points_indexed_ += size();
-  forest_.push_back(std::move(whole));
+  index_whole_window(0, 0, {size()});
   find_parts();
   publish();
 }
@@ -434,13 +435,7 @@ double Obstacles::box_distance(const Eigen::Vector3d& lo, const Eigen::Vector3d&
   double best = kInf;
   for (size_t j = 0; j < parts_.size() && best > 0; ++j) {
     const Tree& t = *parts_[j].tree;
-    double g = 0;  // box-to-bounding-box distance, squared
-    for (int a = 0; a < 3; ++a) {
-      const double d =
-          std::max({0.0, t.kd.root_bbox[a].low - hi[a], lo[a] - t.kd.root_bbox[a].high});
-      g += d * d;
-    }
-    if (g >= best) continue;
+    if (bbox_gap2(t.kd, lo, hi) >= best) continue;
     best = box_distance2(t.kd, t.pts.data(), parts_[j].window.skip, lo, hi, best);
   }
   return std::sqrt(best);

@@ -94,6 +94,8 @@ class Obstacles {
   template <class Set>
   void search(Set& rs, const Eigen::Vector3d& p) const;
   void add_scan_tree(size_t scan);  // the window's scan-th scan, then merges
+  // One tree over the whole window (windowed = false, set_points()), replacing the forest.
+  void index_whole_window(uint64_t first, uint64_t last, std::vector<size_t> scan_points);
   void find_parts();
   void publish();
 
