@@ -31,8 +31,7 @@ double exact_clearance(const test::World& w, const Vec3& p) {
   return best;
 }
 
-Outcome explore(const test::World& w, Vec3 pos, double t_max) {
-  ExplorerParams p;
+Outcome explore(const test::World& w, Vec3 pos, double t_max, const ExplorerParams& p = {}) {
   Explorer ex(p);
   const double dt = 0.02;
   double yaw = 0;
@@ -90,6 +89,23 @@ TEST(ClosedLoop, LCorridorIsCoveredAndDone) {
   EXPECT_GT(o.t_done, 0) << "never reported done";
   EXPECT_GE(o.coverage, 0.95);
   EXPECT_GT(o.min_clearance, 0.25);
+}
+
+// The speed law caps the command at carrot_gain * (distance to the carrot) + min_speed_mps:
+// 3.5 m/s with the default gain and the 2 m carrot, so the 5 m/s cap is only reached with a
+// gain of at least 2.25 (the paper's mean desired speed is 4.09 m/s).
+TEST(ClosedLoop, CarrotGainSetsTheCruiseSpeed) {
+  ExplorerParams slow;
+  const Outcome a = explore(test::l_corridor(), {1.5, 1.5, 1.5}, 300, slow);
+  EXPECT_LE(a.max_speed, slow.carrot_gain * slow.carrot_distance_m + slow.min_speed_mps + 0.1);
+  ExplorerParams fast;
+  fast.carrot_gain = 3.0;
+  const Outcome b = explore(test::l_corridor(), {1.5, 1.5, 1.5}, 300, fast);
+  EXPECT_GE(b.max_speed, 4.9);
+  EXPECT_LE(b.max_speed, 5.0 + 1e-9);
+  EXPECT_GT(b.t_done, 0) << "never reported done";
+  EXPECT_GE(b.coverage, 0.95);
+  EXPECT_GT(b.min_clearance, 0.25);
 }
 
 }  // namespace

@@ -376,6 +376,40 @@ TEST(Carrot, ChordLimitPullsBackOnBendsNotWhenOffTheLine) {
   EXPECT_NEAR(along(c, at(c, {9, 0, 0}, 0.0)), 2.0, 0.11);
 }
 
+TEST(Carrot, BendSpeedLimitFollowsCurvatureAndDistance) {
+  // Samples every 0.1 m: 20 m straight along x, then a quarter circle of radius R to +y,
+  // then straight along +y.
+  const double R = 2.0, ds = 0.1;
+  std::vector<SplineSample> sm;
+  auto add = [&](const Vec3& p) {
+    const double s = sm.empty() ? 0 : sm.back().s + dist(sm.back().p, p);
+    sm.push_back({p, s});
+  };
+  for (int i = 0; i <= 200; ++i) add({i * ds, 0, 0});
+  const int na = static_cast<int>(std::lround(0.5 * M_PI * R / ds));
+  for (int i = 1; i <= na; ++i) {
+    const double a = 0.5 * M_PI * i / na;
+    add({20 + R * std::sin(a), R * (1 - std::cos(a)), 0});
+  }
+  for (int i = 1; i <= 100; ++i) add({20 + R, R + i * ds, 0});
+  CarrotTracker c;
+  c.reset(sm);
+  const double alat = 3, adec = 2;
+  // far from the bend, nothing within the horizon bends
+  EXPECT_TRUE(std::isinf(c.bend_speed_limit(alat, adec, 5.0)));
+  // 10 m before the bend: sqrt(alat R + 2 adec d) with d within a chord of 10 m
+  for (int k = 0; k < 3; ++k) c.update({10, 0, 0}, 2.0);  // the closest moves <= 6 m a call
+  ASSERT_NEAR(c.closest_s(), 10.0, 1e-9);
+  const double v10 = c.bend_speed_limit(alat, adec, 15.0);
+  EXPECT_NEAR(v10, std::sqrt(alat * R + 2 * adec * 10.0), 0.25);
+  // in the bend: the circle's own limit sqrt(alat R) (Menger curvature of an arc is exact)
+  for (int k = 0; k < 5; ++k) c.update(sm[200 + na / 2].p, 2.0);
+  ASSERT_GT(c.closest_index(), 200u);
+  EXPECT_NEAR(c.bend_speed_limit(alat, adec, 1.0), std::sqrt(alat * R), 0.02);
+  // a tighter allowance or a harder bend only lowers the limit
+  EXPECT_LT(c.bend_speed_limit(1.0, adec, 1.0), c.bend_speed_limit(alat, adec, 1.0));
+}
+
 TEST(Replan, TriggersFireInTheThreeCases) {
   ExplorerParams p;  // 10 s period, 1 m near end
   EXPECT_EQ(replan_reason(false, 0, 0, 0, false, p), ReplanReason::Initial);

@@ -205,7 +205,15 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
   if (dn > 1e-3) {
     const double left = tracker_.remaining_m();
     double speed = std::min(p_.max_speed_mps, std::max(p_.min_speed_mps, p_.approach_gain * left));
-    speed = std::min(speed, p_.approach_gain * dn + p_.min_speed_mps);
+    speed = std::min(speed, p_.carrot_gain * dn + p_.min_speed_mps);
+    if (p_.max_lateral_accel_mps2 > 0) {
+      // look as far ahead as a stop from the speed cap takes, plus the carrot distance
+      const double horizon = p_.max_speed_mps * p_.max_speed_mps / (2 * p_.max_decel_mps2) +
+                             p_.carrot_distance_m;
+      speed = std::min(speed, std::max(p_.min_speed_mps,
+                                       tracker_.bend_speed_limit(p_.max_lateral_accel_mps2,
+                                                                 p_.max_decel_mps2, horizon)));
+    }
     for (int a = 0; a < 3; ++a) cmd.v[a] = speed * d[a] / dn;
   }
   if (p_.yaw_to_heading && std::hypot(cmd.v[0], cmd.v[1]) > 0.3) {

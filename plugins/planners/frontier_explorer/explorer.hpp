@@ -44,6 +44,9 @@ struct ExplorerParams {
   double carrot_max_chord_m = 0.15;  // carrot pulled back so the line to it hugs the spline
   double max_speed_mps = 5.0;
   double approach_gain = 1.5;  // 1/s: speed <= gain * distance left to the spline's end
+  double carrot_gain = 1.5;    // 1/s: speed <= gain * distance to the carrot + min_speed_mps
+  double max_lateral_accel_mps2 = 0;  // > 0: slow down ahead of bends (spline.hpp)
+  double max_decel_mps2 = 3.0;        // deceleration assumed by that limit
   double min_speed_mps = 0.5;
   double replan_period_s = 10.0;
   double replan_near_end_m = 1.0;

@@ -9,7 +9,8 @@
 // the goal frontier); a centripetal Catmull-Rom spline through waypoints every
 // waypoint_spacing_m smooths it; the command points at the
 // carrot carrot_distance_m ahead of the closest spline sample (never moving backwards),
-// at min(max_speed_mps, approach_gain * distance left) and at least min_speed_mps; yaw rate
+// at min(max_speed_mps, approach_gain * distance left, carrot_gain * distance to the carrot
+// + min_speed_mps) and at least min_speed_mps; yaw rate
 // turns towards the direction of travel. Replans: near the end of the spline, path older
 // than replan_period_s, or a newly occupied cell within collision_radius + margin/2 of the
 // remaining spline. done = 1 when no reachable frontier cluster is left (see explorer.hpp).
@@ -41,6 +42,15 @@
 //                                (no corner cutting; 0 = plain 2 m carrot as in the paper)
 //   max_speed_mps         [m/s]  > 0, default 5
 //   approach_gain         [1/s]  > 0, default 1.5: slow down near the end of the spline
+//   carrot_gain           [1/s]  > 0, default 1.5: speed <= carrot_gain * distance to the carrot
+//                                + min_speed_mps (3.5 m/s with the full 2 m carrot; >= 2.25
+//                                lets a straight stretch reach the 5 m/s cap)
+//   max_lateral_accel_mps2 [m/s^2] >= 0, default 0 (off): when > 0, the speed is also at most
+//                                what lets the vehicle slow down, at max_decel_mps2, to
+//                                sqrt(max_lateral_accel_mps2 / curvature) at every spline
+//                                sample within a stopping distance (from max_speed_mps) plus
+//                                carrot_distance_m ahead (spline.hpp: bend_speed_limit)
+//   max_decel_mps2        [m/s^2] > 0, default 3
 //   min_speed_mps         [m/s]  >= 0, default 0.5
 //   replan_period_s       [s]    > 0, default 10
 //   replan_near_end_m     [m]    >= 0, default 1
@@ -100,6 +110,9 @@ class FrontierExplorer {
     double carrot_max_chord_m = 0.15;
     double max_speed_mps = 5.0;
     double approach_gain = 1.5;
+    double carrot_gain = 1.5;
+    double max_lateral_accel_mps2 = 0;
+    double max_decel_mps2 = 3.0;
     double min_speed_mps = 0.5;
     double replan_period_s = 10.0;
     double replan_near_end_m = 1.0;

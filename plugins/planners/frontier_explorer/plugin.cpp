@@ -41,6 +41,12 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
       number("max_speed_mps", &P::max_speed_mps, "m/s", "speed cap", Range{0, 50, true, false}),
       number("approach_gain", &P::approach_gain, "1/s", "speed <= gain * distance left",
              positive()),
+      number("carrot_gain", &P::carrot_gain, "1/s",
+             "speed <= gain * distance to the carrot + min_speed_mps", positive()),
+      number("max_lateral_accel_mps2", &P::max_lateral_accel_mps2, "m/s^2",
+             "slow down ahead of bends to this lateral acceleration (0 = off)", non_negative()),
+      number("max_decel_mps2", &P::max_decel_mps2, "m/s^2",
+             "deceleration assumed when slowing down ahead of bends", positive()),
       number("min_speed_mps", &P::min_speed_mps, "m/s", "speed floor while tracking",
              non_negative()),
       number("replan_period_s", &P::replan_period_s, "s", "replan when the path is older",
@@ -93,6 +99,9 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.carrot_max_chord_m = p.carrot_max_chord_m;
   e.max_speed_mps = p.max_speed_mps;
   e.approach_gain = p.approach_gain;
+  e.carrot_gain = p.carrot_gain;
+  e.max_lateral_accel_mps2 = p.max_lateral_accel_mps2;
+  e.max_decel_mps2 = p.max_decel_mps2;
   e.min_speed_mps = p.min_speed_mps;
   e.replan_period_s = p.replan_period_s;
   e.replan_near_end_m = p.replan_near_end_m;

@@ -79,6 +79,28 @@ double segment_distance(const Vec3& a, const Vec3& b, const Vec3& p) {
 }
 }  // namespace
 
+double CarrotTracker::bend_speed_limit(double max_lateral_accel, double max_decel,
+                                       double horizon_m, double chord_m) const {
+  double v2 = std::numeric_limits<double>::infinity();
+  if (samples_.size() < 3) return v2;
+  const double s0 = samples_[idx_].s;
+  size_t a = 0, b = idx_;  // samples about chord_m behind and ahead of j
+  for (size_t j = idx_; j < samples_.size() && samples_[j].s <= s0 + horizon_m; ++j) {
+    const double sj = samples_[j].s;
+    while (a + 1 < j && samples_[a + 1].s <= sj - chord_m) ++a;
+    if (b < j) b = j;
+    while (b + 1 < samples_.size() && samples_[b].s < sj + chord_m) ++b;
+    if (a == j || b == j) continue;
+    const Vec3 u = samples_[a].p - samples_[j].p, w = samples_[b].p - samples_[j].p;
+    const double la = norm(u), lb = norm(w), lc = dist(samples_[a].p, samples_[b].p);
+    if (la <= 0 || lb <= 0 || lc <= 0) continue;
+    const double kappa = 2.0 * norm(cross(u, w)) / (la * lb * lc);  // 4 area / (abc)
+    if (kappa <= 1e-9) continue;
+    v2 = std::min(v2, max_lateral_accel / kappa + 2.0 * max_decel * (sj - s0));
+  }
+  return std::sqrt(v2);
+}
+
 Vec3 CarrotTracker::update(const Vec3& pos, double lookahead_m, double window_m,
                            double max_chord_m) {
   if (samples_.empty()) return pos;

@@ -35,6 +35,14 @@ class CarrotTracker {
   // vehicle's offset over max_chord_m fading to 0 at the carrot: no corner cutting on bends,
   // the full lookahead on a straight stretch however far off the spline the vehicle is.
   Vec3 update(const Vec3& pos, double lookahead_m, double window_m = 6.0, double max_chord_m = 0);
+  // Speed from which the vehicle can still slow to sqrt(max_lateral_accel / curvature) at
+  // every sample within horizon_m ahead of the closest one, decelerating at max_decel:
+  // min over samples j of sqrt(max_lateral_accel / kappa_j + 2 max_decel (s_j - s_closest)).
+  // kappa_j is the curvature of the circle through the samples about chord_m before and
+  // after j (Menger curvature; a chord of ~1 m smooths the spline's knots). Infinity when no
+  // sample ahead bends.
+  double bend_speed_limit(double max_lateral_accel, double max_decel, double horizon_m,
+                          double chord_m = 0.5) const;
   size_t closest_index() const { return idx_; }
   double closest_s() const { return samples_.empty() ? 0 : samples_[idx_].s; }
   double remaining_m() const { return samples_.empty() ? 0 : samples_.back().s - closest_s(); }
