@@ -217,6 +217,111 @@ TEST(ClosedLoop, SampledTubeIsSafeAndLessConservative) {
   EXPECT_LT(st[1].min_clearance, st[0].min_clearance - 0.3);
 }
 
+// The force observer (force_observer_s): hovering under a constant force, the estimate
+// converges to it (truth = the plant, no estimate noise here; the prediction model is the
+// plant, so what is left is the 10 ms left Riemann sum of the velocity rate).
+TEST(ClosedLoop, ForceObserverEstimatesAConstantForce) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupParams p;
+  p.force_observer_s = 0.5;
+  filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+  Cloud far = Cloud::wall_x(40.0, 0, 1.5, 3.0, 0.5);
+  Plant plant(vehicle_ref(q), 0.001, 0.01);
+  const double p0[3] = {0, 0, 1.5};
+  q.model().hover_state(p0, 0.0, plant.x().data());
+  const double v_in[4] = {0, 0, 0, 0}, d[3] = {0.8, -0.5, 0.3};
+  for (int k = 0; k < 150; ++k) {
+    cavern_filter_input in{k * 0.01, plant.x().data(), 16, v_in, far.abi()};
+    cavern_filter_output out = fresh_output();
+    f.filter(in, out);
+    if (k < 50) {
+      EXPECT_EQ(f.force_estimate()[0], 0.0) << "window not full at tick " << k;
+    }
+    plant.step(out.v_safe, d);
+  }
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(f.force_estimate()[a], d[a], 0.02) << "axis " << a;
+  // clamped to the declared bound (1 N per axis)
+  filters::BackupFilter g(p, quad_predictor(q, bk), kUnc, 0.01);
+  q.model().hover_state(p0, 0.0, plant.x().data());
+  const double big[3] = {3.0, 0, 0};
+  for (int k = 0; k < 150; ++k) {
+    cavern_filter_input in{k * 0.01, plant.x().data(), 16, v_in, far.abi()};
+    cavern_filter_output out = fresh_output();
+    g.filter(in, out);
+    plant.step(out.v_safe, big);
+  }
+  EXPECT_EQ(g.force_estimate()[0], 1.0);
+}
+
+// force_observer_use: "estimate" predicts under the estimated force only, "min" takes the
+// lower h_T of that and the force-free prediction, so it is never more optimistic than the
+// nominal filter: equal to it when the force points away from the wall, equal to
+// "estimate" when it pushes towards it.
+TEST(ClosedLoop, ForceObserverMinIsNeverMoreOptimisticThanNominal) {
+  for (double sign : {1.0, -1.0}) {
+    QuadOwned q;
+    StopHoverOwned bk;
+    filters::BackupParams pn, pe, pm;
+    pe.force_observer_s = pm.force_observer_s = 0.5;
+    pe.force_observer_use = "estimate";
+    filters::BackupFilter nom(pn, quad_predictor(q, bk), kUnc, 0.01),
+        est(pe, quad_predictor(q, bk), kUnc, 0.01), mn(pm, quad_predictor(q, bk), kUnc, 0.01);
+    Cloud wall = Cloud::wall_x(kWallX, 0, 1.5, 3.0, 0.15);
+    Plant plant(vehicle_ref(q), 0.001, 0.01);
+    const double p0[3] = {0, 0, 1.5};
+    q.model().hover_state(p0, 0.0, plant.x().data());
+    const double v_in[4] = {0, 0, 0, 0}, d[3] = {sign * 0.8, 0, 0};
+    for (int k = 0; k < 100; ++k) {  // hover 12 m from the wall: lambda = 1, v_safe = 0
+      cavern_filter_input in{k * 0.01, plant.x().data(), 16, v_in, wall.abi()};
+      cavern_filter_output o1 = fresh_output(), o2 = fresh_output();
+      est.filter(in, o1);
+      mn.filter(in, o2);
+      plant.step(v_in, d);
+    }
+    ASSERT_NEAR(est.force_estimate()[0], sign * 0.8, 0.02);
+    ASSERT_NEAR(mn.force_estimate()[0], sign * 0.8, 0.02);
+    std::vector<double> x(16);
+    const double p1[3] = {8.5, 0, 1.5};
+    q.model().hover_state(p1, 0.0, x.data());
+    x[3] = 3.0;  // 3 m/s towards the wall, 3.25 m from it
+    const double hn = nom.evaluate(x.data(), nullptr, 0.0, wall.abi()).h_T;
+    const double he = est.evaluate(x.data(), nullptr, 0.0, wall.abi()).h_T;
+    const double hm = mn.evaluate(x.data(), nullptr, 0.0, wall.abi()).h_T;
+    std::printf("force %+.1f N along +x: h_T nominal %.3f, estimate %.3f, min %.3f\n",
+                sign * 0.8, hn, he, hm);
+    if (sign > 0) {
+      EXPECT_LT(he, hn - 0.05);
+      EXPECT_EQ(hm, he);
+    } else {
+      EXPECT_GT(he, hn + 0.05);
+      EXPECT_EQ(hm, hn);
+    }
+  }
+}
+
+// A 1 N push towards the wall during the 5 m/s dash: the nominal filter's predictions assume
+// no force, so it brakes late; with the observer they carry the push and it stops further
+// from the wall.
+TEST(ClosedLoop, ForceObserverBrakesEarlierUnderAPush) {
+  RunStats st[2];
+  for (int i = 0; i < 2; ++i) {
+    QuadOwned q;
+    StopHoverOwned bk;
+    filters::BackupParams p;
+    p.force_observer_s = i == 1 ? 0.5 : 0.0;
+    filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+    st[i] = fly(f, q, 6.0, 1.0, 3.5);
+  }
+  std::printf(
+      "nominal backup, 1 N towards the wall until 3.5 s: min clearance %.3f m (no observer) vs "
+      "%.3f m (observer 0.5 s), min h_T %.3f vs %.3f\n",
+      st[0].min_clearance, st[1].min_clearance, st[0].min_h_T, st[1].min_h_T);
+  EXPECT_FALSE(st[1].collided);
+  EXPECT_GT(st[1].min_clearance, st[0].min_clearance + 0.1);
+  EXPECT_GT(st[1].min_clearance, 0.1);
+}
+
 TEST(ClosedLoop, PaperModeBarrierAtTicks) {
   // Records how low the paper's law lets h_T go at a tick.
   QuadOwned q;

@@ -49,6 +49,14 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
                "robust: interval (rigorous, open loop) or sampled (closed-loop runs from 8 "
                "disturbance and estimate corners; a heuristic, not an enclosure)",
                {"interval", "sampled"}),
+        number("force_observer_s", &P::force_observer_s, "s",
+               "> 0: nominal predictions carry the external force estimated over this window "
+               "(0 = off; nominal only)",
+               between(0.0, 10.0)),
+        string("force_observer_use", &P::force_observer_use,
+               "min: the lower h_T of the predictions with and without the estimated force; "
+               "estimate: the one with it only",
+               {"min", "estimate"}),
     };
     return tt;
   }();
@@ -97,6 +105,13 @@ void BackupFilter::init() {
   icfg_.faces = pred_.self_dependent(p_.horizon_s + control_dt_);
   icfg_.substeps = p_.interval_substeps;
   sampled_ = p_.robust && p_.tube == "sampled";
+  observe_ = p_.force_observer_s > 0;
+  observe_min_ = p_.force_observer_use == "min";
+  if (observe_) {
+    if (p_.robust)
+      throw ParamError("/force_observer_s: only for the nominal prediction (robust: false)");
+    observer_ = ForceObserver(pred_, p_.force_observer_s, control_dt_, unc_.max_force_n);
+  }
   if (sampled_) {
     const std::vector<double> drift = pred_.drift_directions(std::min(0.5, p_.horizon_s), h_);
     double scale = 0;
@@ -171,11 +186,30 @@ void BackupFilter::sampled_tube(const double* x_hat, const double* v_hold, doubl
 BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const double* v_hold,
                                                 double t_hold, const cavern_obstacles* obs,
                                                 bool exact_steps) {
+  const double* d = observe_ ? observer_.force() : nullptr;
+  if (!d || (d[0] == 0 && d[1] == 0 && d[2] == 0))
+    return evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, nullptr, scratch_);
+  // The observed force and none: the lower h_T wins, so the observer never makes a
+  // prediction more optimistic than the nominal one (a lagging estimate of a force that has
+  // turned since can point away from the wall).
+  const Evaluation e1 = evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, d, scratch_);
+  if (!observe_min_) return e1;
+  const Evaluation e0 = evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, nullptr, alt_);
+  if (e0.h_T < e1.h_T) {
+    std::swap(scratch_, alt_);
+    return e0;
+  }
+  return e1;
+}
+
+BackupFilter::Evaluation BackupFilter::evaluate_once(const double* x_hat, const double* v_hold,
+                                                     double t_hold, const cavern_obstacles* obs,
+                                                     bool exact_steps, const double* force,
+                                                     Work& w) {
   ++flows_;
-  Work& w = scratch_;
   const double inflate = pred_.radius() + p_.hard_margin_m;
   const double duration = (v_hold ? t_hold : 0.0) + p_.horizon_s;
-  pred_.integrate(x_hat, v_hold, t_hold, duration, h_, w.nom);
+  pred_.integrate(x_hat, v_hold, t_hold, duration, h_, w.nom, force);
   if (settled_end_) {
     // The first step after the held part whose nominal state has settled ends the trajectory.
     const size_t hold = v_hold ? steps_for(t_hold, h_) : 0;
@@ -290,6 +324,7 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   const double* x = in.x_hat;
   double v_b[4];
   pred_.backup_velocity(x, v_b);
+  if (observe_) observer_.estimate(x);
 
   // The paper's law from the pure backup trajectory.
   // Per-step barrier values are only read when this tick's trajectory is written (when the
@@ -334,6 +369,7 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   }
 
   blend(lambda, in.v_in, v_b, out.v_safe);
+  if (observe_) observer_.record(pred_, x, out.v_safe);
   out.h_T = std::clamp(ev.h_T, -1e9, 1e9);  // outputs must be finite
   out.lambda = lambda;
   out.backup_active = lambda < 0.5 ? 1 : 0;

@@ -82,6 +82,11 @@
 //                                        at the latest at horizon_s (see below)
 //  settled_h_b            -     0.9      h_b level that counts as settled (stop_hover: speed
 //                                        <= 0.05 m/s, rates <= 6 deg/s, tilt <= 1.5 deg)
+//  force_observer_s       s     0        > 0: nominal predictions carry the force estimated
+//                                        over this window (see below; robust must be false)
+//  force_observer_use     -     "min"    "min": the lower h_T of the predictions with and
+//                                        without the estimated force | "estimate": the one
+//                                        with it only
 //  tube                   -     "interval" robust: "interval" (the rigorous open-loop
 //                                        enclosure) | "sampled" (closed-loop corner runs, a
 //                                        heuristic: see below)
@@ -115,6 +120,18 @@
 // holds), with the same caveat: what happens after the end (drift under a force) is not
 // checked in either case. It shortens the robust tube at low speed, where a fixed T is most
 // conservative.
+// force_observer_s > 0 (nominal only, robust = false). The nominal prediction ignores the
+// disturbance, so under the scenario's force its trajectories are optimistic: the nominal
+// filter touched walls in the paper cave when a ~1 N push lasted through a stop. With the
+// observer every candidate of a tick is also predicted under the force estimated from the
+// last force_observer_s seconds of estimates (ForceObserver, prediction.hpp), held constant
+// over the horizon and clamped to the declared bound, and the lower of the two h_T (with and
+// without the force) counts, with its trajectory (force_observer_use = "min"; "estimate"
+// uses the prediction with the force only). Taking the lower one matters: a lagging
+// estimate of a random force that has turned since can point away from the wall, and with
+// it alone the filter was less safe than without it on wall_dash (seeds 1-10: 4 contacts
+// against 3). With max_force_n = 0 it is the nominal filter. A model-mismatch correction,
+// not a guarantee: the force may change within the horizon.
 // Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
 // the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
 // position boxes (robust) or points.
@@ -148,6 +165,8 @@ struct BackupParams {
   std::string horizon_end = "fixed";
   double settled_h_b = 0.9;
   std::string tube = "interval";
+  double force_observer_s = 0.0;
+  std::string force_observer_use = "min";
 };
 
 // Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).
@@ -191,6 +210,8 @@ class BackupFilter {
   const NominalTrajectory& nominal() const { return best_.nom; }
   const IntervalFlow& boxes() const { return best_.ivl; }
   int flows_last_tick() const { return flows_; }
+  // force_observer_s > 0: the force the nominal predictions of the last tick carried (N).
+  const double* force_estimate() const { return observer_.force(); }
   long ticks() const { return tick_; }
 
  private:
@@ -203,6 +224,10 @@ class BackupFilter {
     Evaluation ev;
   };
   void init();
+  // evaluate() for one constant force (null = none), into w.
+  Evaluation evaluate_once(const double* x_hat, const double* v_hold, double t_hold,
+                           const cavern_obstacles* obs, bool exact_steps, const double* force,
+                           Work& w);
   // tube = sampled: fills w.ivl (boxes, h_b over the runs) from the corner runs.
   void sampled_tube(const double* x_hat, const double* v_hold, double t_hold, Work& w) const;
   void write_traj(cavern_filter_output& out) const;
@@ -219,7 +244,9 @@ class BackupFilter {
   // tube = sampled: per corner c (8), the disturbance corner (3) and the sign (-1, 0, 1) of
   // each state component's initial offset (n).
   std::vector<double> corner_force_, corner_sign_;
-  Work scratch_, best_;
+  bool observe_ = false, observe_min_ = true;
+  ForceObserver observer_;
+  Work scratch_, best_, alt_;
   int flows_ = 0;
   long tick_ = 0;
 };

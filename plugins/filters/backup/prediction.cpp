@@ -198,3 +198,81 @@ std::vector<double> Predictor::drift_directions(double tau, double h) const {
 }
 
 }  // namespace cavern::filters
+
+namespace cavern::filters {
+
+ForceObserver::ForceObserver(const Predictor& pred, double window_s, double dt,
+                             double max_force_n)
+    : dt_(dt), max_force_(max_force_n) {
+  if (!pred.position_rate_is_velocity())
+    throw ParamError("/force_observer_s: the vehicle's position rate is not its velocity x[3..5]");
+  window_ = std::max<size_t>(1, static_cast<size_t>(std::lround(window_s / dt)));
+  v_.assign(window_ * 3, 0.0);
+  fv_.assign(window_ * 3, 0.0);
+  // G = d f_v / d d at hover, by finite differences of 1 N (f is affine in d for a force on
+  // the centre of mass, so the difference is exact up to rounding).
+  const VehicleRef& veh = pred.vehicle();
+  const size_t n = veh.n();
+  std::vector<double> x(n), u(veh.m()), f0(n), f1(n);
+  const double origin[3] = {0, 0, 0}, zero[4] = {0, 0, 0, 0}, d0[3] = {0, 0, 0};
+  veh.hover_state(origin, 0.0, x.data());
+  veh.controller(x.data(), zero, u.data());
+  veh.dynamics(x.data(), u.data(), d0, f0.data());
+  double g[9];
+  for (int b = 0; b < 3; ++b) {
+    double d[3] = {0, 0, 0};
+    d[b] = 1.0;
+    veh.dynamics(x.data(), u.data(), d, f1.data());
+    for (int a = 0; a < 3; ++a) g[a * 3 + b] = f1[3 + a] - f0[3 + a];
+  }
+  const double det = g[0] * (g[4] * g[8] - g[5] * g[7]) - g[1] * (g[3] * g[8] - g[5] * g[6]) +
+                     g[2] * (g[3] * g[7] - g[4] * g[6]);
+  if (!(std::fabs(det) > 1e-12))
+    throw ParamError("/force_observer_s: the vehicle's velocity does not respond to a force");
+  // adjugate / det
+  ginv_[0] = (g[4] * g[8] - g[5] * g[7]) / det;
+  ginv_[1] = (g[2] * g[7] - g[1] * g[8]) / det;
+  ginv_[2] = (g[1] * g[5] - g[2] * g[4]) / det;
+  ginv_[3] = (g[5] * g[6] - g[3] * g[8]) / det;
+  ginv_[4] = (g[0] * g[8] - g[2] * g[6]) / det;
+  ginv_[5] = (g[2] * g[3] - g[0] * g[5]) / det;
+  ginv_[6] = (g[3] * g[7] - g[4] * g[6]) / det;
+  ginv_[7] = (g[1] * g[6] - g[0] * g[7]) / det;
+  ginv_[8] = (g[0] * g[4] - g[1] * g[3]) / det;
+}
+
+const double* ForceObserver::estimate(const double* x_hat) {
+  const double* v = x_hat + 3;
+  const size_t slot = count_ % window_;  // holds tick k - N
+  if (count_ >= window_) {
+    const double nd = static_cast<double>(window_);
+    double gap[3];
+    for (int a = 0; a < 3; ++a) {
+      double s = 0;
+      for (size_t j = 0; j < window_; ++j) s += fv_[j * 3 + a];
+      gap[a] = (v[a] - v_[slot * 3 + a]) / (nd * dt_) - s / nd;
+    }
+    for (int a = 0; a < 3; ++a) {
+      const double d = ginv_[a * 3] * gap[0] + ginv_[a * 3 + 1] * gap[1] + ginv_[a * 3 + 2] * gap[2];
+      d_[a] = max_force_ > 0 ? std::clamp(d, -max_force_, max_force_) : 0.0;
+    }
+  }
+  return d_;
+}
+
+void ForceObserver::record(const Predictor& pred, const double* x_hat, const double* v_cmd) {
+  const size_t slot = count_ % window_;
+  const double* v = x_hat + 3;
+  const VehicleRef& veh = pred.vehicle();
+  double u[CAVERN_MAX_INPUT], f[CAVERN_MAX_STATE];
+  const double d0[3] = {0, 0, 0};
+  veh.controller(x_hat, v_cmd, u);
+  veh.dynamics(x_hat, u, d0, f);
+  for (int a = 0; a < 3; ++a) {
+    v_[slot * 3 + a] = v[a];
+    fv_[slot * 3 + a] = f[3 + a];
+  }
+  ++count_;
+}
+
+}  // namespace cavern::filters

@@ -90,6 +90,41 @@ class Predictor {
   bool pdot_is_v_ = false;
 };
 
+// Estimate of the external force on the vehicle from the stream of state estimates, for a
+// nominal prediction that carries it (the backup filter's force_observer_s). Over a sliding
+// window of N control ticks, the force that explains the gap between the velocity change the
+// estimates show and the one the model predicts without a force:
+//   a_gap = (v_k - v_{k-N}) / (N dt) - (1/N) sum_{j=k-N}^{k-1} f_v(x_j, u_j, 0),
+//   d_hat = G^-1 a_gap, clamped to [-max_force, max_force] per axis (the declared bound),
+// where v and f_v are the velocity components of the estimate and of the model's f, u_j is the
+// controller's output for the command the filter gave at tick j, and G = df_v/dd is found
+// once by finite differences at hover (1/mass on the diagonal for a rigid body). The window
+// averages the estimate noise: with the engine's bounded noise (velocity +-0.05 m/s,
+// correlation 0.2 s) a 0.5 s window leaves about 0.1 N. It lags a changing force by about
+// half the window. u_j is exact for the plant only when no later filter changes the command,
+// which matters only for models whose velocity rate depends on u directly (quadrotor16's
+// depends on the rotor speeds, which are part of the state). Needs position' = velocity
+// (Predictor::position_rate_is_velocity); the velocity components are x[3..5].
+class ForceObserver {
+ public:
+  ForceObserver() = default;
+  ForceObserver(const Predictor& pred, double window_s, double dt, double max_force_n);
+  // The estimate (N, world) from the window that ends with this tick's x_hat (zero until N
+  // ticks are recorded).
+  const double* estimate(const double* x_hat);
+  // Records this tick once the filter has chosen its command.
+  void record(const Predictor& pred, const double* x_hat, const double* v_cmd);
+  const double* force() const { return d_; }
+  bool ready() const { return count_ >= window_; }
+
+ private:
+  size_t window_ = 0, count_ = 0;
+  double dt_ = 0, max_force_ = 0;
+  double ginv_[9] = {0};
+  std::vector<double> v_, fv_;  // ring buffers, 3 per tick: velocity, model velocity rate
+  double d_[3] = {0, 0, 0};
+};
+
 // The point-cloud barrier of a position: distance to the nearest sensed point minus
 // (collision radius + hard margin). +inf - r for an empty cloud.
 inline double cloud_barrier(const cavern_obstacles* obs, const double* p, double inflate) {
