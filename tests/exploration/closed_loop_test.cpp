@@ -67,7 +67,7 @@ Outcome explore(const test::World& w, Vec3 pos, double t_max, const ExplorerPara
   o.replans = ex.replans();
   std::printf(
       "coverage %.4f done at %.1f s, replans %zu (near_end %zu stale %zu blocked %zu), "
-      "min clearance %.2f m, mapping %.3f s cpu, planning %.3f s cpu\n",
+      "min clearance %.4f m, mapping %.3f s cpu, planning %.3f s cpu\n",
       o.coverage, o.t_done, o.replans, ex.replans_for(ReplanReason::NearEnd),
       ex.replans_for(ReplanReason::Stale), ex.replans_for(ReplanReason::Blocked), o.min_clearance,
       ex.mapping_cpu_s(), ex.planning_cpu_s());
@@ -106,6 +106,17 @@ TEST(ClosedLoop, CarrotGainSetsTheCruiseSpeed) {
   EXPECT_GT(b.t_done, 0) << "never reported done";
   EXPECT_GE(b.coverage, 0.95);
   EXPECT_GT(b.min_clearance, 0.25);
+  // the bend limit on top: still covered and done, still at the cap on the straights
+  ExplorerParams bend = fast;
+  bend.max_lateral_accel_mps2 = 2.0;
+  const Outcome c = explore(test::l_corridor(), {1.5, 1.5, 1.5}, 300, bend);
+  EXPECT_GT(c.t_done, 0) << "never reported done";
+  EXPECT_GE(c.coverage, 0.95);
+  // 0.245-0.250 m measured (the marching step is 5 mm), by a replan in the relaxed area
+  // around the vehicle (start clearance 0.3 m, and the carrot may stray 0.15 m off the
+  // spline); the other two runs keep 0.31 m
+  EXPECT_GT(c.min_clearance, 0.2);
+  EXPECT_GE(c.max_speed, 4.9);
 }
 
 }  // namespace

@@ -254,6 +254,40 @@ TEST(ClosedLoop, ForceObserverEstimatesAConstantForce) {
   EXPECT_EQ(g.force_estimate()[0], 1.0);
 }
 
+// The window's alignment: a force step at tick 100 is seen in proportion to the part of the
+// window it covers (a ring slot off by one would be 0.016 N off at tick 125); and calls
+// skipped during the ramp (an earlier filter of the chain failing) do not bias it.
+TEST(ClosedLoop, ForceObserverWindowFollowsAForceStep) {
+  for (bool skip : {false, true}) {
+    QuadOwned q;
+    StopHoverOwned bk;
+    filters::BackupParams p;
+    p.force_observer_s = 0.5;
+    filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+    Cloud far = Cloud::wall_x(40.0, 0, 1.5, 3.0, 0.5);
+    Plant plant(vehicle_ref(q), 0.001, 0.01);
+    const double p0[3] = {0, 0, 1.5};
+    q.model().hover_state(p0, 0.0, plant.x().data());
+    const double v_in[4] = {0, 0, 0, 0};
+    double at125 = NAN, at160 = NAN;
+    for (int k = 0; k <= 160; ++k) {
+      const double d[3] = {k >= 100 ? 0.8 : 0.0, 0, 0};
+      if (!(skip && (k == 110 || k == 111 || k == 130))) {
+        cavern_filter_input in{k * 0.01, plant.x().data(), 16, v_in, far.abi()};
+        cavern_filter_output out = fresh_output();
+        f.filter(in, out);
+        if (k == 125) at125 = f.force_estimate()[0];
+        if (k == 160) at160 = f.force_estimate()[0];
+      }
+      plant.step(v_in, d);
+    }
+    std::printf("force step 0 -> 0.8 N at tick 100%s: estimate %.4f N at tick 125, %.4f at 160\n",
+                skip ? ", calls 110, 111, 130 skipped" : "", at125, at160);
+    EXPECT_NEAR(at125, 0.8 * 25 / 50, skip ? 0.02 : 0.006);
+    EXPECT_NEAR(at160, 0.8, 0.01);
+  }
+}
+
 // force_observer_use: "estimate" predicts under the estimated force only, "min" takes the
 // lower h_T of that and the force-free prediction, so it is never more optimistic than the
 // nominal filter: equal to it when the force points away from the wall, equal to
@@ -290,13 +324,20 @@ TEST(ClosedLoop, ForceObserverMinIsNeverMoreOptimisticThanNominal) {
     const double hm = mn.evaluate(x.data(), nullptr, 0.0, wall.abi()).h_T;
     std::printf("force %+.1f N along +x: h_T nominal %.3f, estimate %.3f, min %.3f\n",
                 sign * 0.8, hn, he, hm);
+    // the trajectory kept is the one whose h_T counted
+    const auto same = [](const filters::NominalTrajectory& a, const filters::NominalTrajectory& b) {
+      return a.steps == b.steps && a.x == b.x;
+    };
     if (sign > 0) {
       EXPECT_LT(he, hn - 0.05);
       EXPECT_EQ(hm, he);
+      EXPECT_TRUE(same(mn.evaluated(), est.evaluated()));
     } else {
       EXPECT_GT(he, hn + 0.05);
       EXPECT_EQ(hm, hn);
+      EXPECT_TRUE(same(mn.evaluated(), nom.evaluated()));
     }
+    EXPECT_FALSE(same(est.evaluated(), nom.evaluated()));
   }
 }
 

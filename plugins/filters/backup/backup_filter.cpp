@@ -324,7 +324,7 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   const double* x = in.x_hat;
   double v_b[4];
   pred_.backup_velocity(x, v_b);
-  if (observe_) observer_.estimate(x);
+  if (observe_) observer_.estimate(in.t, x);
 
   // The paper's law from the pure backup trajectory.
   // Per-step barrier values are only read when this tick's trajectory is written (when the
@@ -369,7 +369,7 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   }
 
   blend(lambda, in.v_in, v_b, out.v_safe);
-  if (observe_) observer_.record(pred_, x, out.v_safe);
+  if (observe_) observer_.record(pred_, in.t, x, out.v_safe);
   out.h_T = std::clamp(ev.h_T, -1e9, 1e9);  // outputs must be finite
   out.lambda = lambda;
   out.backup_active = lambda < 0.5 ? 1 : 0;

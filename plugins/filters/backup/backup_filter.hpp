@@ -209,8 +209,11 @@ class BackupFilter {
   // The trajectory of the last decision (nominal states and, robust, the boxes).
   const NominalTrajectory& nominal() const { return best_.nom; }
   const IntervalFlow& boxes() const { return best_.ivl; }
+  // The nominal trajectory of the last evaluate() call (the one whose h_T it returned).
+  const NominalTrajectory& evaluated() const { return scratch_.nom; }
   int flows_last_tick() const { return flows_; }
-  // force_observer_s > 0: the force the nominal predictions of the last tick carried (N).
+  // force_observer_s > 0: the force estimated at the last tick (N); with use "min" the
+  // prediction without it may be the one that counted.
   const double* force_estimate() const { return observer_.force(); }
   long ticks() const { return tick_; }
 

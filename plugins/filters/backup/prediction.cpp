@@ -208,6 +208,7 @@ ForceObserver::ForceObserver(const Predictor& pred, double window_s, double dt,
     throw ParamError("/force_observer_s: the vehicle's position rate is not its velocity x[3..5]");
   window_ = std::max<size_t>(1, static_cast<size_t>(std::lround(window_s / dt)));
   v_.assign(window_ * 3, 0.0);
+  t_.assign(window_, 0.0);
   fv_.assign(window_ * 3, 0.0);
   // G = d f_v / d d at hover, by finite differences of 1 N (f is affine in d for a force on
   // the centre of mass, so the difference is exact up to rounding).
@@ -241,27 +242,41 @@ ForceObserver::ForceObserver(const Predictor& pred, double window_s, double dt,
   ginv_[8] = (g[0] * g[4] - g[1] * g[3]) / det;
 }
 
-const double* ForceObserver::estimate(const double* x_hat) {
+const double* ForceObserver::estimate(double t, const double* x_hat) {
   const double* v = x_hat + 3;
-  const size_t slot = count_ % window_;  // holds tick k - N
+  const size_t slot = count_ % window_;  // holds tick k - N, the oldest
   if (count_ >= window_) {
-    const double nd = static_cast<double>(window_);
-    double gap[3];
-    for (int a = 0; a < 3; ++a) {
-      double s = 0;
-      for (size_t j = 0; j < window_; ++j) s += fv_[j * 3 + a];
-      gap[a] = (v[a] - v_[slot * 3 + a]) / (nd * dt_) - s / nd;
+    const double span = t - t_[slot], nd = static_cast<double>(window_);
+    double gap[3] = {0, 0, 0};
+    if (std::fabs(span - nd * dt_) < 0.5 * dt_) {  // no tick skipped: every term is dt long
+      for (int a = 0; a < 3; ++a) {
+        double s = 0;
+        for (size_t j = 0; j < window_; ++j) s += fv_[j * 3 + a];
+        gap[a] = (v[a] - v_[slot * 3 + a]) / (nd * dt_) - s / nd;
+      }
+    } else if (span > 0) {
+      for (int a = 0; a < 3; ++a) {
+        double s = 0;
+        for (size_t i = 0; i < window_; ++i) {  // oldest first: tick k - N + i
+          const size_t j = (slot + i) % window_;
+          const double t_next = i + 1 < window_ ? t_[(j + 1) % window_] : t;
+          s += fv_[j * 3 + a] * (t_next - t_[j]);
+        }
+        gap[a] = (v[a] - v_[slot * 3 + a] - s) / span;
+      }
     }
     for (int a = 0; a < 3; ++a) {
       const double d = ginv_[a * 3] * gap[0] + ginv_[a * 3 + 1] * gap[1] + ginv_[a * 3 + 2] * gap[2];
-      d_[a] = max_force_ > 0 ? std::clamp(d, -max_force_, max_force_) : 0.0;
+      d_[a] = max_force_ > 0 && std::isfinite(d) ? std::clamp(d, -max_force_, max_force_) : 0.0;
     }
   }
   return d_;
 }
 
-void ForceObserver::record(const Predictor& pred, const double* x_hat, const double* v_cmd) {
+void ForceObserver::record(const Predictor& pred, double t, const double* x_hat,
+                           const double* v_cmd) {
   const size_t slot = count_ % window_;
+  t_[slot] = t;
   const double* v = x_hat + 3;
   const VehicleRef& veh = pred.vehicle();
   double u[CAVERN_MAX_INPUT], f[CAVERN_MAX_STATE];

@@ -94,7 +94,7 @@ class Predictor {
 // nominal prediction that carries it (the backup filter's force_observer_s). Over a sliding
 // window of N control ticks, the force that explains the gap between the velocity change the
 // estimates show and the one the model predicts without a force:
-//   a_gap = (v_k - v_{k-N}) / (N dt) - (1/N) sum_{j=k-N}^{k-1} f_v(x_j, u_j, 0),
+//   a_gap = [(v_k - v_{k-N}) - sum_{j=k-N}^{k-1} f_v(x_j, u_j, 0) (t_{j+1} - t_j)] / (t_k - t_{k-N}),
 //   d_hat = G^-1 a_gap, clamped to [-max_force, max_force] per axis (the declared bound),
 // where v and f_v are the velocity components of the estimate and of the model's f, u_j is the
 // controller's output for the command the filter gave at tick j, and G = df_v/dd is found
@@ -103,7 +103,11 @@ class Predictor {
 // correlation 0.2 s) a 0.5 s window leaves about 0.1 N. It lags a changing force by about
 // half the window. u_j is exact for the plant only when no later filter changes the command,
 // which matters only for models whose velocity rate depends on u directly (quadrotor16's
-// depends on the rotor speeds, which are part of the state). Needs position' = velocity
+// depends on the rotor speeds, which are part of the state). The tick times are those the
+// filter was called at: when the window spans more than N control periods (a call was
+// skipped because an earlier filter of the chain failed), each term is weighted by its own
+// time step instead of dt, so the gap does not bias the estimate. A non-finite estimate is replaced by 0. Needs
+// position' = velocity
 // (Predictor::position_rate_is_velocity); the velocity components are x[3..5].
 class ForceObserver {
  public:
@@ -111,9 +115,9 @@ class ForceObserver {
   ForceObserver(const Predictor& pred, double window_s, double dt, double max_force_n);
   // The estimate (N, world) from the window that ends with this tick's x_hat (zero until N
   // ticks are recorded).
-  const double* estimate(const double* x_hat);
+  const double* estimate(double t, const double* x_hat);
   // Records this tick once the filter has chosen its command.
-  void record(const Predictor& pred, const double* x_hat, const double* v_cmd);
+  void record(const Predictor& pred, double t, const double* x_hat, const double* v_cmd);
   const double* force() const { return d_; }
   bool ready() const { return count_ >= window_; }
 
@@ -122,6 +126,7 @@ class ForceObserver {
   double dt_ = 0, max_force_ = 0;
   double ginv_[9] = {0};
   std::vector<double> v_, fv_;  // ring buffers, 3 per tick: velocity, model velocity rate
+  std::vector<double> t_;       // ring buffer: tick time
   double d_[3] = {0, 0, 0};
 };
 

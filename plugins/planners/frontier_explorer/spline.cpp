@@ -84,7 +84,14 @@ double CarrotTracker::bend_speed_limit(double max_lateral_accel, double max_dece
   double v2 = std::numeric_limits<double>::infinity();
   if (samples_.size() < 3) return v2;
   const double s0 = samples_[idx_].s;
-  size_t a = 0, b = idx_;  // samples about chord_m behind and ahead of j
+  // samples about chord_m behind and ahead of j; a starts at the last sample at least
+  // chord_m behind the closest one (or the first sample)
+  size_t a = static_cast<size_t>(
+      std::upper_bound(samples_.begin(), samples_.begin() + static_cast<long>(idx_), s0 - chord_m,
+                       [](double s, const SplineSample& q) { return s < q.s; }) -
+      samples_.begin());
+  a = a > 0 ? a - 1 : 0;
+  size_t b = idx_;
   for (size_t j = idx_; j < samples_.size() && samples_[j].s <= s0 + horizon_m; ++j) {
     const double sj = samples_[j].s;
     while (a + 1 < j && samples_[a + 1].s <= sj - chord_m) ++a;
