@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <deque>
 #include <random>
 
@@ -241,4 +243,100 @@ TEST(Obstacles, KeepsTheLastKScans) {
   EXPECT_EQ(o.size(), 1u);
   EXPECT_EQ(o.abi().count, 1u);
   EXPECT_EQ(o.abi().points, o.data());
+}
+
+namespace {
+cavern::Scan scan_from(std::vector<double> pts, Eigen::Vector3d origin) {
+  cavern::Scan s;
+  s.points_world = std::move(pts);
+  for (size_t i = 0; i < s.points_world.size(); i += 3)
+    s.origins.insert(s.origins.end(), {origin.x(), origin.y(), origin.z()});
+  return s;
+}
+}  // namespace
+
+// The near memory keeps the points of expired scans within its radius of the newest sensor
+// origin, one per voxel, after the window; without it they are gone.
+TEST(Obstacles, NearMemoryKeepsExpiredPointsNearTheSensor) {
+  const cavern::Scan a = scan_from({0.5, 0, 0, 0.52, 0, 0, 3, 0, 0}, {0, 0, 0});
+  const cavern::Scan b = scan_from({0, 2, 0}, {0, 0, 0});
+  const cavern::Scan c = scan_from({0, -2, 0}, {0.2, 0, 0});
+  const cavern::Scan d = scan_from({5, 2, 0}, {5, 0, 0});
+  Obstacles plain, o;
+  o.set_near_memory(1.0, 0.05);
+  for (Obstacles* x : {&plain, &o}) x->update(a, 1), x->update(b, 1);
+  EXPECT_EQ(plain.points(), (std::vector<double>{0, 2, 0}));
+  EXPECT_NEAR(plain.nearest({0.6, 0, 0}), std::hypot(0.6, 2.0), 1e-12);
+  // 0.52 shares 0.5's voxel; 3 m is beyond the radius.
+  EXPECT_EQ(o.points(), (std::vector<double>{0, 2, 0, 0.5, 0, 0}));
+  EXPECT_EQ(o.near_size(), 1u);
+  size_t idx = 9;
+  EXPECT_NEAR(o.nearest({0.6, 0, 0}, &idx), 0.1, 1e-12);
+  EXPECT_EQ(idx, 1u);
+  EXPECT_NEAR(o.box_distance({0.55, -1, -1}, {0.7, 1, 1}), 0.05, 1e-12);
+  EXPECT_EQ(o.abi().count, 2u);
+  // b expires 2.01 m from the new origin: dropped; the memory point is 0.3 m away: kept.
+  o.update(c, 1);
+  EXPECT_EQ(o.points(), (std::vector<double>{0, -2, 0, 0.5, 0, 0}));
+  // One tree over the window holds the memory too.
+  o.update(c, 1, false);
+  EXPECT_EQ(o.points(), (std::vector<double>{0, -2, 0, 0.5, 0, 0}));
+  EXPECT_NEAR(o.nearest({0.6, 0, 0}), 0.1, 1e-12);
+  expect_brute_force(o, o.points(), 11);
+  // The sensor moves away: the memory empties.
+  o.update(d, 1);
+  EXPECT_EQ(o.points(), (std::vector<double>{5, 2, 0}));
+  EXPECT_EQ(o.near_size(), 0u);
+  o.set_points({1, 1, 1});
+  EXPECT_EQ(o.near_size(), 0u);
+  EXPECT_EQ(o.size(), 1u);
+}
+
+// With the memory on, the queries still equal a brute force over points() for forests and
+// single trees, and the memory holds only expired points within the radius, one per voxel.
+TEST(Obstacles, NearMemoryQueriesEqualBruteForce) {
+  for (const int keep : {1, 4, 13}) {
+    Obstacles o;
+    const double radius = 3.0, voxel = 0.4;
+    o.set_near_memory(radius, voxel);
+    std::deque<std::vector<double>> kept;
+    std::vector<double> expired;
+    Eigen::Vector3d origin(0, 0, 0);  // the last non-empty scan's: empty ones carry none
+    for (uint64_t k = 0; k < 40; ++k) {
+      cavern::Scan s = scan_k(k);
+      if (!s.points_world.empty()) origin = {0.3 * double(k % 9), 0.5, -0.2};
+      s = scan_from(s.points_world, origin);
+      o.update(s, keep, k % 10 != 7);
+      kept.push_back(s.points_world);
+      if (kept.size() > size_t(keep)) {
+        expired.insert(expired.end(), kept.front().begin(), kept.front().end());
+        kept.pop_front();
+      }
+      std::vector<double> window;
+      for (const auto& v : kept) window.insert(window.end(), v.begin(), v.end());
+      const std::vector<double> all = o.points();
+      SCOPED_TRACE(testing::Message() << "keep " << keep << " scan " << k);
+      ASSERT_EQ(all.size(), window.size() + 3 * o.near_size());
+      ASSERT_TRUE(std::equal(window.begin(), window.end(), all.begin()));
+      std::vector<std::array<long, 3>> voxels;
+      for (size_t i = window.size(); i < all.size(); i += 3) {
+        const Eigen::Vector3d p(all[i], all[i + 1], all[i + 2]);
+        EXPECT_LE((p - origin).norm(), radius);
+        bool was_sensed = false;
+        for (size_t j = 0; j < expired.size() && !was_sensed; j += 3)
+          was_sensed = expired[j] == p.x() && expired[j + 1] == p.y() && expired[j + 2] == p.z();
+        EXPECT_TRUE(was_sensed);
+        voxels.push_back({long(std::floor(p.x() / voxel)), long(std::floor(p.y() / voxel)),
+                          long(std::floor(p.z() / voxel))});
+      }
+      std::sort(voxels.begin(), voxels.end());
+      EXPECT_EQ(std::adjacent_find(voxels.begin(), voxels.end()), voxels.end());
+      bool some_near = false;
+      for (size_t j = 0; j < expired.size() && !some_near; j += 3)
+        some_near = (Eigen::Vector3d(expired[j], expired[j + 1], expired[j + 2]) - origin).norm() <
+                    radius;
+      EXPECT_EQ(o.near_size() > 0, some_near);
+      if (!all.empty() && k % 4 == 0) expect_brute_force(o, all, 300 + k);
+    }
+  }
 }

@@ -224,11 +224,21 @@ class Parser {
     if (const Json* s = child(d, "sensors")) {
       only_keys(*s, "/sensors", {"lidar", "obstacles"});
       if (const Json* o = child(*s, "obstacles")) {
-        only_keys(*o, "/sensors/obstacles", {"keep_scans", "index"});
+        only_keys(*o, "/sensors/obstacles", {"keep_scans", "index", "keep_near_m", "keep_near_voxel_m"});
         if (const Json* k = child(*o, "keep_scans")) {
           if (!k->is_number_integer() || k->get<long long>() < 1 || k->get<long long>() > 100)
             fail("/sensors/obstacles/keep_scans", "expected an integer in [1, 100]");
           sc.keep_scans = k->get<int>();
+        }
+        if (const Json* r = child(*o, "keep_near_m")) {
+          if (!r->is_number() || !(r->get<double>() >= 0 && r->get<double>() <= 20))
+            fail("/sensors/obstacles/keep_near_m", "expected a number of metres in [0, 20]");
+          sc.keep_near_m = r->get<double>();
+        }
+        if (const Json* vox = child(*o, "keep_near_voxel_m")) {
+          if (!vox->is_number() || !(vox->get<double>() >= 0.005 && vox->get<double>() <= 1))
+            fail("/sensors/obstacles/keep_near_voxel_m", "expected a number of metres in [0.005, 1]");
+          sc.keep_near_voxel_m = vox->get<double>();
         }
         if (const Json* x = child(*o, "index")) {
           if (!x->is_string() || (*x != "windowed" && *x != "single"))
@@ -344,9 +354,14 @@ Json Scenario::resolved() const {
         {"start", {{"position", world.start_position}, {"yaw_deg", world.start_yaw_deg}}}};
   }
   j["vehicle"] = plugin_json(vehicle);
-  if (lidar)
+  if (lidar) {
     j["sensors"] = {{"lidar", *lidar},
                     {"obstacles", {{"keep_scans", keep_scans}, {"index", obstacle_index}}}};
+    if (keep_near_m > 0) {  // only when on, so that earlier runs' outputs stay as they were
+      j["sensors"]["obstacles"]["keep_near_m"] = keep_near_m;
+      j["sensors"]["obstacles"]["keep_near_voxel_m"] = keep_near_voxel_m;
+    }
+  }
   j["uncertainty"] = {{"estimate_bound", estimate_table().to_json(estimate)},
                       {"disturbance", disturbance_table().to_json(disturbance)}};
   j["planner"] = plugin_json(planner);

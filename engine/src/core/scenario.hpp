@@ -81,6 +81,10 @@ struct Scenario {
   // (one tree rebuilt over the window at every scan: queries about 2x faster, updates 6x
   // dearer with 10 scans kept, 11x with 30).
   std::string obstacle_index = "windowed";
+  // sensors.obstacles.keep_near_m / keep_near_voxel_m: points of scans that left the window
+  // stay in the cloud while within this distance of the sensor, one per voxel (0 = off).
+  double keep_near_m = 0;
+  double keep_near_voxel_m = 0.05;
   EstimateBound estimate;
   DisturbanceConfig disturbance;
   StopConfig stop;

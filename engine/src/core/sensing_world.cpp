@@ -110,6 +110,7 @@ class WorldSensing final : public Sensing {
     }
     keep_scans_ = sc.keep_scans;
     windowed_ = sc.obstacle_index == "windowed";
+    obstacles_.set_near_memory(sc.keep_near_m, sc.keep_near_voxel_m);
     if (!free_grid.empty()) {
       cavegen::FreeGrid g = cavegen::load_free_grid(free_grid);
       for (const auto& c : g.free_centres()) free_.insert(free_.end(), c.begin(), c.end());

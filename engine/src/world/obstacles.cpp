@@ -1,10 +1,12 @@
 #include "world/obstacles.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
 #include <nanoflann.hpp>
+#include <unordered_set>
 
 #include "world/lidar.hpp"
 
@@ -273,6 +275,8 @@ void Obstacles::find_parts() {
   // Newest first: the newest scans were taken nearest the vehicle, so their best usually
   // bounds the search of the older trees tightly.
   std::reverse(parts_.begin(), parts_.end());
+  // The near memory (windowed: one tree of its own; otherwise in the whole tree) is oldest.
+  if (near_tree_) parts_.push_back({near_tree_.get(), {0, int64_t(offset)}});
 }
 
 void Obstacles::add_scan_tree(size_t scan) {
@@ -341,9 +345,45 @@ void Obstacles::index_whole_window(uint64_t first, uint64_t last,
   forest_.push_back(std::move(whole));
 }
 
+void Obstacles::set_near_memory(double radius_m, double voxel_m) {
+  near_radius_ = radius_m > 0 ? radius_m : 0;
+  near_voxel_ = voxel_m > 0 ? voxel_m : 0.05;
+}
+
+namespace {
+// The points of cand within radius of origin, one per voxel (the first), in their order.
+std::vector<double> thin_near(const std::vector<double>& cand, const Eigen::Vector3d& origin,
+                              double radius, double voxel) {
+  struct KeyHash {
+    size_t operator()(const std::array<int64_t, 3>& k) const {
+      uint64_t h = 1469598103934665603ull;
+      for (int64_t v : k) h = (h ^ uint64_t(v)) * 1099511628211ull;
+      return size_t(h);
+    }
+  };
+  std::unordered_set<std::array<int64_t, 3>, KeyHash> seen;
+  std::vector<double> out;
+  const double r2 = radius * radius;
+  for (size_t i = 0; i + 2 < cand.size(); i += 3) {
+    const Eigen::Vector3d c(cand[i], cand[i + 1], cand[i + 2]);
+    if ((c - origin).squaredNorm() > r2) continue;
+    const std::array<int64_t, 3> key = {int64_t(std::floor(c.x() / voxel)),
+                                        int64_t(std::floor(c.y() / voxel)),
+                                        int64_t(std::floor(c.z() / voxel))};
+    if (seen.insert(key).second) out.insert(out.end(), {c.x(), c.y(), c.z()});
+  }
+  return out;
+}
+}  // namespace
+
 void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
   const size_t keep = size_t(std::max(1, keep_scans));
   if (scan_id_.empty()) buf_.clear(), begin_ = 0, forest_.clear();  // after set_points()
+  // The near memory leaves the end of the buffer while the window moves.
+  std::vector<double> near(buf_.end() - long(3 * near_count_), buf_.end());
+  buf_.resize(buf_.size() - 3 * near_count_);
+  near_count_ = 0;
+  near_tree_.reset();
   const size_t n = scan.points_world.size() / 3;
   buf_.insert(buf_.end(), scan.points_world.begin(), scan.points_world.begin() + long(3 * n));
   scan_points_.push_back(n);
@@ -351,8 +391,25 @@ void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
   size_t expired = 0;
   while (scan_points_.size() > keep)
     expired += scan_points_.front(), scan_points_.pop_front(), scan_id_.pop_front();
+  if (near_radius_ > 0) {
+    near.insert(near.end(), buf_.begin() + long(begin_), buf_.begin() + long(begin_ + 3 * expired));
+    if (!scan.origins.empty())
+      near_origin_ = Eigen::Vector3d(scan.origins.end()[-3], scan.origins.end()[-2], scan.origins.end()[-1]);
+    else if (!scan.miss_origins.empty())
+      near_origin_ = Eigen::Vector3d(scan.miss_origins.end()[-3], scan.miss_origins.end()[-2],
+                                     scan.miss_origins.end()[-1]);
+    near = thin_near(near, near_origin_, near_radius_, near_voxel_);
+  } else {
+    near.clear();
+  }
   begin_ += 3 * expired;
   if (begin_ > buf_.size() - begin_) buf_.erase(buf_.begin(), buf_.begin() + long(begin_)), begin_ = 0;
+  buf_.insert(buf_.end(), near.begin(), near.end());
+  near_count_ = near.size() / 3;
+  if (near_count_ > 0 && windowed) {
+    near_tree_ = std::make_unique<Tree>(std::move(near), Tree::kScanLeaf);
+    points_indexed_ += near_count_;
+  }
   const uint64_t first = scan_id_.front(), newest = scan_id_.back();
 
   if (!windowed) {
@@ -375,6 +432,8 @@ void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
 }
 
 void Obstacles::set_points(std::vector<double> points) {
+  near_count_ = 0;
+  near_tree_.reset();
   scan_points_.clear();
   scan_id_.clear();
   points.resize(points.size() / 3 * 3);

@@ -19,6 +19,14 @@
 // Scans that leave the window are a prefix of the oldest tree's points, skipped by every
 // query until the whole tree has left. The answers are those of one tree over the window;
 // indices refer to points(), the window oldest first.
+//
+// Near memory (set_near_memory, off by default): a spinning LIDAR's fan misses what is close
+// above and below the sensor (a VLP-16 sees +/-15 degrees: 0.13 m up and down at 0.5 m), so a
+// surface seen from afar can leave the window while the vehicle is next to it. With a radius
+// R, the points of scans that leave the window are kept while they are within R of the
+// newest scan's sensor origin, one per voxel of the given size (the first kept, an actual
+// measured point). They follow the window in points() and are searched as one more tree,
+// rebuilt at every update (it holds at most the voxels of a ball of radius R).
 #ifndef CAVERN_WORLD_OBSTACLES_HPP
 #define CAVERN_WORLD_OBSTACLES_HPP
 
@@ -50,6 +58,11 @@ class Obstacles {
   // Adds the scan's world points and keeps those of the last keep_scans scans (>= 1). With
   // windowed = false, one tree is rebuilt over the window every time (faster queries).
   void update(const Scan& scan, int keep_scans = 1, bool windowed = true);
+  // Keeps expired points within radius_m of the sensor (see the file comment); 0 turns it
+  // off. Takes effect at the next update().
+  void set_near_memory(double radius_m, double voxel_m);
+  // Points of the near memory (the last ones of points()).
+  size_t near_size() const { return near_count_; }
   // Replaces the cloud by these world points (3 per point); forgets earlier scans.
   void set_points(std::vector<double> points);
   void clear();
@@ -112,6 +125,10 @@ class Obstacles {
   std::vector<Part> parts_;              // newest first, what queries visit
   size_t points_indexed_ = 0;
   uint64_t state_ = 0;  // changes at every update (see nearest())
+  double near_radius_ = 0, near_voxel_ = 0.05;
+  size_t near_count_ = 0;              // the last near_count_ points of buf_
+  Eigen::Vector3d near_origin_ = Eigen::Vector3d::Zero();  // the newest sensor origin
+  std::unique_ptr<Tree> near_tree_;    // over them (windowed; else in the whole tree)
   cavern_obstacles abi_{};
 };
 
