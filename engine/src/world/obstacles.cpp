@@ -393,11 +393,12 @@ void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
     expired += scan_points_.front(), scan_points_.pop_front(), scan_id_.pop_front();
   if (near_radius_ > 0) {
     near.insert(near.end(), buf_.begin() + long(begin_), buf_.begin() + long(begin_ + 3 * expired));
-    if (!scan.origins.empty())
-      near_origin_ = Eigen::Vector3d(scan.origins.end()[-3], scan.origins.end()[-2], scan.origins.end()[-1]);
-    else if (!scan.miss_origins.empty())
-      near_origin_ = Eigen::Vector3d(scan.miss_origins.end()[-3], scan.miss_origins.end()[-2],
-                                     scan.miss_origins.end()[-1]);
+    // The newest sensor origin: the last return's, else the last miss's, else the last known.
+    for (const std::vector<double>* o : {&scan.origins, &scan.miss_origins})
+      if (o->size() >= 3) {
+        near_origin_ = Eigen::Map<const Eigen::Vector3d>(o->data() + o->size() - 3);
+        break;
+      }
     near = thin_near(near, near_origin_, near_radius_, near_voxel_);
   } else {
     near.clear();
