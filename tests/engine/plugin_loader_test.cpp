@@ -37,6 +37,7 @@ INSTANTIATE_TEST_SUITE_P(Fixtures, RejectTest,
                                            Rejection{"no_name", "descriptor has no name"},
                                            Rejection{"bad_vtable", "filter vtable size"},
                                            Rejection{"bad_vehicle_size", "vehicle vtable size"},
+                                           Rejection{"bad_backup_size", "backup vtable size"},
                                            Rejection{"null_descriptor", "returned no descriptor"},
                                            Rejection{"no_entry",
                                                      "no entry symbol 'cavern_plugin_entry'"},
@@ -90,6 +91,32 @@ TEST(PluginLoader, AcceptsAnOlderVehicleVtableWithoutTheAppendedMembers) {
   EXPECT_EQ(c.lo, 0.125);
   EXPECT_EQ(c.hi, 0.125);
   EXPECT_THROW(v.dynamics_interval_component(6, x, u, d, &c), PluginCallError);
+}
+
+// A backup built before velocity_near was appended: accepted, and BackupRef calls its
+// velocity() whatever cloud it is handed.
+TEST(PluginLoader, AcceptsAnOlderBackupVtableWithoutVelocityNear) {
+  std::string why;
+  auto lib = open_plugin(fixture("old_backup"), &why);
+  ASSERT_TRUE(lib.has_value()) << why;
+  EXPECT_EQ(lib->kind(), CAVERN_KIND_BACKUP);
+  PluginRegistry reg({CAVERN_FIXTURE_DIR});
+  PluginInstance inst =
+      reg.create(CAVERN_KIND_BACKUP, "old_backup", Json::object(), nullptr, "s.json", "/backup");
+  const auto* vt = inst.vtable<cavern_backup_vtable>();
+  EXPECT_EQ(vt->vtable_size, CAVERN_BACKUP_VTABLE_SIZE_1_0);
+  EXPECT_FALSE(CAVERN_VTABLE_HAS(vt, cavern_backup_vtable, velocity_near));
+  const BackupRef b(cavern_backup_ref{inst.self(), vt});
+  EXPECT_FALSE(b.uses_obstacles());
+  const double pt[3] = {0, 0, 0};
+  cavern_obstacles cloud{};
+  cloud.count = 1;
+  cloud.points = pt;
+  cavern_kinematics k{};
+  double v[4] = {};
+  b.velocity(k, v, &cloud);
+  EXPECT_EQ(v[0], 0.5);
+  EXPECT_EQ(v[1], 0.0);
 }
 
 // A vehicle of ABI 1.1: dynamics_interval_component but not scalar_component_step.

@@ -27,20 +27,23 @@ struct RunStats {
   int ticks_negative = 0;
 };
 
+// Flies from hover at (x0, 0, 1.5) under the command (vx_in, 0, 0) through the filter, with
+// force_x N along +x (towards the wall) until force_until.
 template <class Filter>
 RunStats fly(Filter& filter, QuadOwned& q, double seconds, double force_x = 0.0,
-             double force_until = 1e9) {
+             double force_until = 1e9, double x0 = 0.0, double vx_in = 5.0) {
   Cloud wall = Cloud::wall_x(kWallX, 0, 1.5, 3.0, 0.15);
   Plant plant(vehicle_ref(q), 0.001, 0.01);
-  const double p0[3] = {0, 0, 1.5};
+  const double p0[3] = {x0, 0, 1.5};
   q.model().hover_state(p0, 0.0, plant.x().data());
-  const double v_in[4] = {5, 0, 0, 0};
+  const double v_in[4] = {vx_in, 0, 0, 0};
   RunStats st;
   const int ticks = static_cast<int>(seconds / 0.01);
   std::vector<cavern_traj_sample> traj(64);
   for (int k = 0; k < ticks; ++k) {
     auto& x = plant.x();
-    cavern_filter_input in{k * 0.01, x.data(), 16, v_in, wall.abi()};
+    cavern_filter_input in{k * 0.01, x.data(), static_cast<uint32_t>(x.size()), v_in,
+                             wall.abi()};
     cavern_filter_output out = fresh_output(&traj);
     filter.filter(in, out);
     if (std::isfinite(out.h_T)) {
@@ -103,6 +106,41 @@ TEST(ClosedLoop, BackupRobustStopsAtTheWallUnderDisturbance) {
       st.min_clearance, st.max_speed, st.final_x, st.min_h_T);
   EXPECT_FALSE(st.collided);
   EXPECT_GT(st.min_clearance, 0.2);
+}
+
+// gust's situation: hovering 0.5 m (sphere surface) from the wall, commanded to stay, under a
+// constant 1 N towards it, with the integral action of the disturbed scenarios. The robust
+// filter is in its backup throughout (its box reaches the wall), so the backup policy flies.
+// Stop and hover lets the force push the vehicle to within 0.16 m of the wall and leaves it
+// there once the integral has caught the force; the retreat (back away while the centre is
+// nearer than 1 m, the default 0.25 m/s) holds it at 0.27 m and then flies it back out.
+TEST(ClosedLoop, RetreatHoldsTheHoverOffAWallThatStopAndHoverDriftsTowards) {
+  plugins::Quadrotor16Model::Params qp;
+  qp.gain_v_i = 0.3;
+  qp.gain_vz_i = 1.5;
+  RunStats st[2];
+  double final_clearance[2];
+  for (int retreat = 0; retreat < 2; ++retreat) {
+    QuadOwned q{plugins::Quadrotor16Model(qp)};
+    plugins::StopHover::Params bp;
+    bp.retreat_distance_m = retreat ? 1.0 : 0.0;
+    StopHoverOwned bk{plugins::StopHover(bp)};
+    filters::BackupParams p;
+    p.robust = true;
+    filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+    st[retreat] = fly(f, q, 8.0, 1.0, 1e9, kWallX - kRadius - 0.5, 0.0);
+    final_clearance[retreat] = kWallX - kRadius - st[retreat].final_x;
+    std::printf("%s under 1 N towards the wall: min clearance %.3f m, final %.3f m\n",
+                retreat ? "retreat" : "stop and hover", st[retreat].min_clearance,
+                final_clearance[retreat]);
+  }
+  EXPECT_FALSE(st[0].collided);
+  EXPECT_LT(st[0].min_clearance, 0.2);
+  EXPECT_LT(final_clearance[0], 0.2);
+  EXPECT_FALSE(st[1].collided);
+  EXPECT_GE(st[1].min_clearance, 0.2);
+  EXPECT_GT(st[1].min_clearance, st[0].min_clearance + 0.1);
+  EXPECT_GT(final_clearance[1], 0.5);
 }
 
 TEST(ClosedLoop, SoundModeNeverEndsATickWithNegativeBarrier) {

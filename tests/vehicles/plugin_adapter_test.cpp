@@ -179,6 +179,9 @@ TEST(PluginTwins, StopHoverVtableMatchesClass) {
   double v[4], h, h_model = b.backup_set(k);
   ASSERT_EQ(vt->velocity(self, &k, v), 0);
   for (double c : v) EXPECT_EQ(c, 0.0);
+  ASSERT_TRUE(CAVERN_VTABLE_HAS(vt, cavern_backup_vtable, velocity_near));
+  ASSERT_EQ(vt->velocity_near(self, &k, nullptr, v), 0);  // no cloud: zero
+  for (double c : v) EXPECT_EQ(c, 0.0);
   ASSERT_EQ(vt->backup_set(self, &k, &h), 0);
   EXPECT_EQ(h, h_model);
   cavern_kinematics_interval ki{};

@@ -8,6 +8,8 @@
 #include <numbers>
 #include <ostream>
 #include <random>
+#include <string>
+#include <vector>
 
 namespace cavern::plugins {
 namespace {
@@ -58,6 +60,82 @@ TEST(StopHover, VelocityIsZero) {
   double v[4] = {1, 1, 1, 1};
   b.velocity(kin({3, 2, 1}, {0.2, 0.1, 1}, {1, 1, 1}), v);
   for (double c : v) EXPECT_EQ(c, 0.0);
+}
+
+// A brute-force cavern_obstacles over a few points (nearest only, what the retreat uses).
+struct FewPoints {
+  std::vector<double> pts;
+  cavern_obstacles abi{};
+  explicit FewPoints(std::vector<double> p) : pts(std::move(p)) {
+    abi.ctx = this;
+    abi.count = pts.size() / 3;
+    abi.points = pts.data();
+    abi.nearest = [](void* ctx, const double* q, size_t* index) {
+      const auto* self = static_cast<const FewPoints*>(ctx);
+      double best = INFINITY;
+      for (size_t i = 0; i < self->abi.count; ++i) {
+        const double* o = &self->pts[3 * i];
+        const double d = std::hypot(o[0] - q[0], o[1] - q[1], o[2] - q[2]);
+        if (d < best) {
+          best = d;
+          if (index) *index = i;
+        }
+      }
+      return best;
+    };
+  }
+};
+
+// Retreat: away from the nearest point, speed linear from retreat_speed_mps at d = 0 to 0 at
+// D; zero at or beyond D, with retreat off, with no cloud, and through the cloud-less form.
+TEST(StopHover, RetreatBacksAwayFromTheNearestPoint) {
+  StopHover::Params p;
+  p.retreat_distance_m = 1.0;
+  p.retreat_speed_mps = 0.4;
+  const StopHover b(p);
+  // Position (0, 10, 20) (kin()); a point 0.5 m in +x, a farther one 0.8 m in -y.
+  const FewPoints cloud({0.5, 10, 20, 0, 9.2, 20});
+  cavern_kinematics k = kin({0.1, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  double v[4] = {9, 9, 9, 9};
+  b.velocity(k, &cloud.abi, v);
+  EXPECT_NEAR(v[0], -0.4 * 0.5, 1e-12);  // away from (0.5, 10, 20) at 0.4 (1 - 0.5 / 1)
+  EXPECT_NEAR(v[1], 0.0, 1e-12);
+  EXPECT_NEAR(v[2], 0.0, 1e-12);
+  EXPECT_EQ(v[3], 0.0);
+  // Now the -y point is the nearer one (0.3 m): +y at 0.4 (1 - 0.3).
+  const FewPoints cloud2({0.5, 10, 20, 0, 9.7, 20});
+  b.velocity(k, &cloud2.abi, v);
+  EXPECT_NEAR(v[0], 0.0, 1e-12);
+  EXPECT_NEAR(v[1], 0.4 * 0.7, 1e-12);
+  // At and beyond D: zero.
+  const FewPoints far({1.0, 10, 20});
+  b.velocity(k, &far.abi, v);
+  for (double c : v) EXPECT_EQ(c, 0.0);
+  // No cloud, an empty cloud, the cloud-less form: zero.
+  b.velocity(k, nullptr, v);
+  for (double c : v) EXPECT_EQ(c, 0.0);
+  const FewPoints none({});
+  b.velocity(k, &none.abi, v);
+  for (double c : v) EXPECT_EQ(c, 0.0);
+  b.velocity(k, v);
+  for (double c : v) EXPECT_EQ(c, 0.0);
+  // Off (the default): zero next to a point.
+  const StopHover off;
+  off.velocity(k, &cloud2.abi, v);
+  for (double c : v) EXPECT_EQ(c, 0.0);
+}
+
+TEST(StopHover, RetreatSpeedMustStayInsideTheBackupSet) {
+  EXPECT_NO_THROW(StopHover::param_table().parse_text(R"({"retreat_distance_m": 1})"));
+  try {
+    StopHover::param_table().parse_text(R"({"retreat_speed_mps": 0.5})");
+    ADD_FAILURE() << "retreat_speed_mps = max_speed_mps was accepted";
+  } catch (const ParamError& e) {
+    EXPECT_NE(std::string(e.what()).find("retreat_speed_mps: expected a number below "
+                                         "max_speed_mps (0.5), got 0.5"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // Over random boxes, the lower bound never exceeds h_b at any point of the box (10 points a

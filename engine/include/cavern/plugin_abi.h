@@ -11,8 +11,9 @@
  * kind is one of cavern_kind, name and version are non-empty, and the kind's vtable is
  * present with vtable_size equal to the host's sizeof of that vtable, or, for a vtable that
  * has grown by optional members appended at its end, to one of its earlier sizes (the
- * vehicle vtable: CAVERN_VEHICLE_VTABLE_SIZE_1_0). A member beyond the plugin's vtable_size
- * is absent: read appended members only through CAVERN_VTABLE_HAS (the SDK's VehicleRef does).
+ * vehicle vtable: CAVERN_VEHICLE_VTABLE_SIZE_1_0 and _1_1; the backup vtable:
+ * CAVERN_BACKUP_VTABLE_SIZE_1_0). A member beyond the plugin's vtable_size is absent: read
+ * appended members only through CAVERN_VTABLE_HAS (the SDK's VehicleRef and BackupRef do).
  *
  * Conventions for every function pointer below:
  *  - return 0 on success, non-zero on failure; after a failure the host calls
@@ -139,6 +140,8 @@ typedef struct cavern_vehicle_vtable {
 
 /* ---------------------------------------------------------------- backup */
 
+struct cavern_obstacles; /* the sensed cloud, defined with the host services below */
+
 typedef struct cavern_backup_vtable {
   uint32_t vtable_size;
   /* v_b(x): the backup velocity command (4 numbers). */
@@ -148,7 +151,19 @@ typedef struct cavern_backup_vtable {
   /* A lower bound of h_b over a box (under upward rounding); optional. */
   int (*backup_set_interval)(void* self, const cavern_kinematics_interval* k, double* h_b_lower);
   const char* (*last_error)(void* self);
+  /* ---- appended members: optional, present only when vtable_size covers them ---- */
+  /* v_b(x) for a policy that also looks at the sensed cloud (e.g. one that backs away from
+   * it), with the cloud the caller sees now; obstacles may be NULL (no cloud: the policy
+   * must then give what it gives far from everything). When present, hosts and filters call
+   * it instead of velocity wherever they have a cloud, including at every step of a
+   * predicted backup trajectory (the cloud is fixed between scans). Optional (NULL = the
+   * policy ignores the cloud; velocity is called). */
+  int (*velocity_near)(void* self, const cavern_kinematics* k,
+                       const struct cavern_obstacles* obstacles, double* v_b);
 } cavern_backup_vtable;
+
+/* The backup vtable's size before velocity_near was appended, which the host accepts too. */
+#define CAVERN_BACKUP_VTABLE_SIZE_1_0 offsetof(cavern_backup_vtable, velocity_near)
 
 /* ---------------------------------------------------------------- host services */
 

@@ -31,6 +31,10 @@
 //                      (plugin_abi.h: x_i after a step h of a component whose derivative
 //                      depends on x_i and u only; false for other components.)
 //   backup:  void velocity(const cavern_kinematics& k, double* v_b) const;
+//            and/or void velocity(const cavern_kinematics& k, const cavern_obstacles* obstacles,
+//                                 double* v_b) const;
+//            (the second form, a policy that looks at the sensed cloud, fills velocity_near;
+//            obstacles may be null. With it alone, velocity() is called with a null cloud.)
 //            double backup_set(const cavern_kinematics& k) const;
 //            double backup_set_lower(const cavern_kinematics_interval& k) const;
 //   filter:  void filter(const cavern_filter_input& in, cavern_filter_output& out);
@@ -157,10 +161,19 @@ class BackupRef {
   BackupRef() = default;
   explicit BackupRef(cavern_backup_ref r) : r_(r) {
     if (!r_.vt || !r_.self) throw PluginCallError("backup reference is empty");
+    if (CAVERN_VTABLE_HAS(r_.vt, cavern_backup_vtable, velocity_near)) near_ = r_.vt->velocity_near;
   }
-  void velocity(const cavern_kinematics& k, double* v_b) const {
-    check(r_.vt->velocity(r_.self, &k, v_b), "velocity");
+  // v_b at k. A policy that looks at the cloud (velocity_near) gets `obstacles` (may be null);
+  // one that does not (or an ABI 1.0 library) gets velocity().
+  void velocity(const cavern_kinematics& k, double* v_b,
+                const cavern_obstacles* obstacles = nullptr) const {
+    if (near_)
+      check(near_(r_.self, &k, obstacles, v_b), "velocity");
+    else
+      check(r_.vt->velocity(r_.self, &k, v_b), "velocity");
   }
+  // True when the policy looks at the cloud.
+  bool uses_obstacles() const { return near_ != nullptr; }
   double backup_set(const cavern_kinematics& k) const {
     double h = 0;
     check(r_.vt->backup_set(r_.self, &k, &h), "backup_set");
@@ -182,6 +195,7 @@ class BackupRef {
     }
   }
   cavern_backup_ref r_{};
+  decltype(cavern_backup_vtable::velocity_near) near_ = nullptr;
 };
 
 namespace sdk {
@@ -353,11 +367,27 @@ struct Vtable<CAVERN_KIND_VEHICLE, C> {
 
 template <class C>
 struct Vtable<CAVERN_KIND_BACKUP, C> {
+  using NearFn = decltype(cavern_backup_vtable::velocity_near);
+  // velocity_near, for a class with velocity(k, obstacles, v_b) (a policy that looks at the
+  // cloud); null otherwise.
+  static NearFn near() {
+    if constexpr (requires(const C& c, const cavern_kinematics& k, const cavern_obstacles* o,
+                           double* v) { c.velocity(k, o, v); })
+      return [](void* s, const cavern_kinematics* k, const cavern_obstacles* o, double* v) {
+        return guarded<C>(s, [&](C& c) { c.velocity(*k, o, v); });
+      };
+    return nullptr;
+  }
   static const cavern_backup_vtable* get() {
     static const cavern_backup_vtable vt = {
         sizeof(cavern_backup_vtable),
         [](void* s, const cavern_kinematics* k, double* v) {
-          return guarded<C>(s, [&](C& c) { c.velocity(*k, v); });
+          return guarded<C>(s, [&](C& c) {
+            if constexpr (requires { c.velocity(*k, v); })
+              c.velocity(*k, v);
+            else
+              c.velocity(*k, static_cast<const cavern_obstacles*>(nullptr), v);
+          });
         },
         [](void* s, const cavern_kinematics* k, double* h) {
           return guarded<C>(s, [&](C& c) { *h = c.backup_set(*k); });
@@ -365,7 +395,8 @@ struct Vtable<CAVERN_KIND_BACKUP, C> {
         [](void* s, const cavern_kinematics_interval* k, double* h) {
           return guarded<C>(s, [&](C& c) { *h = c.backup_set_lower(*k); });
         },
-        &last_error<C>};
+        &last_error<C>,
+        near()};
     return &vt;
   }
 };

@@ -370,8 +370,12 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
                          ": kinematics failed: " + plant.last_error());
     return k;
   };
-  auto backup_cmd = [&](const cavern_kinematics& k, double* out) {
-    if (bvt->velocity(backup.self(), &k, out) != 0 || !all_finite(out, 4)) {
+  // The backup policy's command; one that looks at the cloud (velocity_near) gets `obs`.
+  const bool backup_near = CAVERN_VTABLE_HAS(bvt, cavern_backup_vtable, velocity_near);
+  auto backup_cmd = [&](const cavern_kinematics& k, const cavern_obstacles* obs, double* out) {
+    const int rc = backup_near ? bvt->velocity_near(backup.self(), &k, obs, out)
+                               : bvt->velocity(backup.self(), &k, out);
+    if (rc != 0 || !all_finite(out, 4)) {
       fault("backup " + sc.backup.plugin + ": velocity failed: " + backup.last_error());
       for (int i = 0; i < 4; ++i) out[i] = 0;
     }
@@ -449,7 +453,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
           fault("filter " + sc.filters[fi].plugin + " at t=" + format_double(t) + ": " +
                 (rc != 0 ? std::string(filters[fi].last_error()) : "non-finite output") +
                 " (fell back to the backup policy)");
-          backup_cmd(khat, v_cmd);
+          backup_cmd(khat, obs, v_cmd);
           backup_active = 1;
           lambda = 0.0;  // the backup policy took over entirely
           break;

@@ -321,6 +321,7 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   if (in.state_dim != pred_.n())
     throw std::runtime_error("backup filter: state_dim differs from the prediction model");
   flows_ = 0;
+  pred_.set_obstacles(in.obstacles);
   const double* x = in.x_hat;
   double v_b[4];
   pred_.backup_velocity(x, v_b);

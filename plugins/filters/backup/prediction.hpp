@@ -65,9 +65,14 @@ class Predictor {
   // Heuristic choice only: the enclosure is rigorous either way.
   std::vector<bool> self_dependent(double horizon) const;
 
+  // The sensed cloud a backup policy that looks at it (velocity_near) is given, at every step
+  // of a prediction and in backup_velocity; null = none. The filters set it at the start of
+  // every call (the cloud is fixed during a call); the pointer must outlive its use.
+  void set_obstacles(const cavern_obstacles* obs) { obs_ = obs; }
+
   // Backup command at a state (4 numbers).
   void backup_velocity(const double* x, double* v_b) const {
-    bk_.velocity(veh_.kinematics(x), v_b);
+    bk_.velocity(veh_.kinematics(x), v_b, obs_);
   }
   double backup_set(const double* x) const { return bk_.backup_set(veh_.kinematics(x)); }
 
@@ -85,6 +90,7 @@ class Predictor {
  private:
   VehicleRef veh_;
   BackupRef bk_;
+  const cavern_obstacles* obs_ = nullptr;
   std::vector<StateRole> roles_;
   std::vector<double> self_rate_;  // |df_i/dx_i| at the probe states (1/s)
   bool pdot_is_v_ = false;

@@ -154,7 +154,7 @@ void CbfQp::filter(const cavern_filter_input& in, cavern_filter_output& out) {
   if (r.feasible) {
     for (int c = 0; c < 3; ++c) out.v_safe[c] = r.v[c];
   } else if (have_backup_) {
-    backup_.velocity(vehicle_.kinematics(in.x_hat), out.v_safe);
+    backup_.velocity(vehicle_.kinematics(in.x_hat), out.v_safe, obs);
     out.backup_active = 1;
   } else {
     for (int c = 0; c < 3; ++c) out.v_safe[c] = 0.0;

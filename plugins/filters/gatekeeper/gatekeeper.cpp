@@ -62,6 +62,7 @@ void Gatekeeper::filter(const cavern_filter_input& in, cavern_filter_output& out
   if (in.state_dim != pred_.n())
     throw std::runtime_error("gatekeeper: state_dim differs from the prediction model");
   committed_now_ = false;
+  pred_.set_obstacles(in.obstacles);
   pred_.integrate(in.x_hat, in.v_in, p_.nominal_s, p_.nominal_s + p_.horizon_s, h_, candidate_);
   const double hc = barrier(candidate_, 0, in.obstacles);
   double h_report = hc;
