@@ -223,6 +223,24 @@ TEST(Run, FlyingUpThroughTheCeilingIsCountedAsOutsideTheCave) {
   EXPECT_TRUE(read_json(d2 / "none/summary.json")["outside_cave_s"].is_null());
 }
 
+// output.log_state appends the plant's whole true state under the vehicle's state names; the
+// position and velocity columns are the same state, so they agree to the digit.
+TEST(Run, LogStateAppendsTheWholeStateByName) {
+  TempDir dir;
+  Json sc = point_mass_scenario();
+  sc["duration_s"] = 2;
+  ASSERT_EQ(run_json(dir, sc, "plain").code, 0);
+  sc["output"] = {{"log_state", true}};
+  ASSERT_EQ(run_json(dir, sc, "state").code, 0);
+  auto plain = read_csv(dir / "plain/timeseries.csv"), st = read_csv(dir / "state/timeseries.csv");
+  for (const auto& [name, col] : plain) EXPECT_EQ(name.rfind("state.", 0), std::string::npos);
+  for (const char* k : {"x", "y", "z", "vx", "vy", "vz"}) {
+    ASSERT_TRUE(st.count(std::string("state.") + k)) << k;
+    EXPECT_EQ(st[std::string("state.") + k], st[k]) << k;
+    EXPECT_EQ(st[k], plain[k]) << "logging the state does not change the run: " << k;
+  }
+}
+
 TEST(Run, AnotherSeedChangesTheDisturbance) {
   TempDir dir;
   Json sc = point_mass_scenario();

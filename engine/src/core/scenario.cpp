@@ -98,7 +98,9 @@ const ParamTable<OutputConfig>& output_table() {
               between(0, 1e9)),
       integer("traj_every", &OutputConfig::traj_every, "",
               "save the filter's predicted trajectory every N control ticks (0: none)",
-              between(0, 1e9))};
+              between(0, 1e9)),
+      boolean("log_state", &OutputConfig::log_state,
+              "append the plant's whole true state to timeseries.csv as state.<name> columns")};
   return t;
 }
 

@@ -338,6 +338,11 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
                  "vsafe_x",       "vsafe_y",      "vsafe_z",     "vsafe_yawrate", "vsafe_speed",
                  "dist_x",        "dist_y",       "dist_z",      "h_T",           "lambda",
                  "backup_active", "cloud_dist_m", "clearance_m", "collided",      "coverage"});
+    if (sc.output.log_state)
+      for (size_t i = 0; i < n; ++i)
+        cols.push_back("state." + (info.state_names && info.state_names[i]
+                                       ? std::string(info.state_names[i])
+                                       : std::to_string(i)));
     ts.header(cols);
   }
   Csv timing(work_dir / "timing.csv");
@@ -524,6 +529,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       ts.integer(backup_active) << cloud_dist << sensing->clearance_now();
       ts.integer(ms.collided ? 1 : 0);
       ts << coverage;
+      if (sc.output.log_state)
+        for (size_t i = 0; i < n; ++i) ts << x[i];
       ts.end();
     }
 
