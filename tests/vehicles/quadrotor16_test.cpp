@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <ostream>
 #include <random>
@@ -479,6 +480,62 @@ TEST(Quadrotor16, IntegralActionKeepsHoverAndStepResponse) {
     EXPECT_LT(settled, c.settle_s) << c.ki;
     EXPECT_LT(overshoot, c.overshoot_mps) << c.ki;
   }
+}
+
+// Stop after an approach: 3 s at 3 m/s along -y against a 1 N force along +y (the integral
+// winds up towards the motion to hold against it), then v_des = 0 for 3 s with the force
+// turned towards -y, the direction of travel (the bounded random force can turn like this
+// within its 0.5 s correlation time).
+// Returns how far the vehicle went after the stop command and how long it kept moving along
+// -y. The band freezes the wound integral while the braking error is large, so without
+// unwinding it keeps tilting towards -y (session 13's cave contacts).
+struct StopResult {
+  double overshoot_m = 0;  // displacement along -y after the stop command
+  double closing_s = 0;    // time after the stop command with vy < -0.05 m/s
+  double wound_iy = 0;     // the y integral when the stop is commanded
+};
+StopResult stop_after_approach(bool unwind) {
+  Model::Params pi;
+  pi.gain_v_i = 0.3;
+  pi.gain_vz_i = 1.5;
+  pi.integral_unwind = unwind;
+  const Model m(pi);
+  std::array<double, Model::kMaxStateDim> x{};
+  const double pos[3] = {0, 0, 1.5};
+  m.hover_state(pos, 0.0, x.data());
+  std::array<double, Model::kMaxInputDim> u{};
+  const double fly[4] = {0, -3, 0, 0}, stop[4] = {0, 0, 0, 0};
+  const double against[3] = {0, 1.0, 0}, along[3] = {0, -1.0, 0};
+  StopResult r;
+  double y_stop = 0;
+  for (long k = 0; k < 6000; ++k) {
+    const bool stopping = k >= 3000;
+    if (k == 3000) {
+      y_stop = x[Model::kX + 1];
+      r.wound_iy = x[Model::kInt + 1];
+    }
+    if (k % 10 == 0) m.controller(x.data(), stopping ? stop : fly, u.data());
+    test::rk4_step(m, x, u.data(), stopping ? along : against, 0.001);
+    if (stopping) {
+      r.overshoot_m = std::max(r.overshoot_m, y_stop - x[Model::kX + 1]);
+      if (x[Model::kVx + 1] < -0.05) r.closing_s = (k - 2999) * 0.001;
+    }
+  }
+  return r;
+}
+
+TEST(Quadrotor16, IntegralUnwindStopsSoonerAfterAnApproach) {
+  const StopResult frozen = stop_after_approach(false), unwound = stop_after_approach(true);
+  // The approach winds the integral towards the motion in both cases.
+  EXPECT_LT(frozen.wound_iy, -0.1);
+  EXPECT_DOUBLE_EQ(frozen.wound_iy, unwound.wound_iy);
+  // Unwinding shortens the stop and ends the creep towards -y.
+  EXPECT_LT(unwound.overshoot_m, frozen.overshoot_m - 0.1);
+  EXPECT_LT(unwound.closing_s, frozen.closing_s - 0.5);
+  std::printf("stop after 3 m/s under 1 N (i_y %.3f m): overshoot %.3f / %.3f m, closing %.2f / "
+              "%.2f s (frozen / unwind)\n",
+              frozen.wound_iy, frozen.overshoot_m, unwound.overshoot_m, frozen.closing_s,
+              unwound.closing_s);
 }
 
 }  // namespace

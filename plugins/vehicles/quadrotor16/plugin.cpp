@@ -6,6 +6,6 @@
 #include "quadrotor16_model.hpp"
 
 CAVERN_REGISTER_PLUGIN(CAVERN_KIND_VEHICLE, cavern::plugins::Quadrotor16Model, "quadrotor16",
-                       "1.0.0",
+                       "1.1.0",
                        "16-state quadrotor with DC-motor voltage inputs and cascade PD velocity "
                        "control (Singletary et al. 2020, Eq. 13-21)")

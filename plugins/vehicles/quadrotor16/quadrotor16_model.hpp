@@ -109,6 +109,16 @@
 //                                            ~1.06 N of force at 1.2 kg.
 //  integral_band_mps   m/s          0.5      e_a is integrated only while |e_a| < this, so a
 //                                            velocity step does not wind the integral up.
+//  integral_unwind     bool         false    outside the band, still integrate an e_a of the
+//                                            opposite sign to i_a (the integral discharges
+//                                            at the error's rate). Without it the band also
+//                                            freezes the discharge: an integral wound up
+//                                            towards a wall on the approach keeps tilting the
+//                                            vehicle towards it while the P term brakes (seen
+//                                            in the paper cave, session 13: i_y = -0.27 m,
+//                                            i.e. 0.08 rad towards the wall, held for 3 s
+//                                            while e_y = 0.8 m/s; the vehicle crept into the
+//                                            wall at 0.3-0.45 m/s under the 1 N force).
 // Gains: placed on the model linearised at hover (motor pole 17 rad/s; attitude loop
 // s^3 + p s^2 + p B k_d s + p B K_p with B = 67 rad/s^2/V; vertical and yaw loops near
 // 4 rad/s crossover), then refined on the nonlinear closed loop with the motors, RK4 at 1 ms
@@ -161,6 +171,7 @@ struct Quadrotor16Params {
   double gain_vz_i = 0.0;
   double integral_limit_m = 0.3;
   double integral_band_mps = 0.5;
+  bool integral_unwind = false;
 };
 
 class Quadrotor16Model {
@@ -247,6 +258,9 @@ class Quadrotor16Model {
           number("integral_band_mps", &P::integral_band_mps, "m/s",
                  "an error component is integrated only while its magnitude is below this",
                  positive()),
+          boolean("integral_unwind", &P::integral_unwind,
+                  "outside the band, an error that drives the integral towards zero still "
+                  "discharges it"),
       };
       t.with_check([](const P& p, const std::string& base) {
         if (!(p.v_max_v > p.v_min_v))
@@ -343,7 +357,9 @@ class Quadrotor16Model {
     const double e[3] = {ex, ey, ez}, in[3] = {ix, iy, iz};
     for (int a = 0; a < 3; ++a) {
       const bool wind_up = std::fabs(in[a]) >= p_.integral_limit_m && e[a] * in[a] > 0;
-      u[kErr + a] = wind_up || std::fabs(e[a]) > p_.integral_band_mps ? 0.0 : e[a];
+      const bool in_band = std::fabs(e[a]) <= p_.integral_band_mps;
+      const bool unwinding = p_.integral_unwind && e[a] * in[a] < 0;
+      u[kErr + a] = !wind_up && (in_band || unwinding) ? e[a] : 0.0;
     }
   }
 
