@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <nlohmann/json.hpp>
 
 #include "exploration/synthetic_world.hpp"
 #include "planners/frontier_explorer/explorer.hpp"
@@ -12,7 +13,7 @@ namespace {
 
 struct Outcome {
   double coverage = 0, t_done = -1, min_clearance = 1e9, max_speed = 0;
-  size_t replans = 0;
+  size_t replans = 0, stalls = 0;
 };
 
 // Distance to the nearest point outside the free space, by marching along 2,000 directions
@@ -65,6 +66,7 @@ Outcome explore(const test::World& w, Vec3 pos, double t_max, const ExplorerPara
   for (const auto& g : grid) known += ex.map().known(g) ? 1 : 0;
   o.coverage = static_cast<double>(known) / static_cast<double>(grid.size());
   o.replans = ex.replans();
+  o.stalls = ex.replans_for(ReplanReason::Stalled);
   std::printf(
       "coverage %.4f done at %.1f s, replans %zu (near_end %zu stale %zu blocked %zu), "
       "min clearance %.4f m, mapping %.3f s cpu, planning %.3f s cpu\n",
@@ -117,6 +119,52 @@ TEST(ClosedLoop, CarrotGainSetsTheCruiseSpeed) {
   // spline); the other two runs keep 0.31 m
   EXPECT_GT(c.min_clearance, 0.2);
   EXPECT_GE(c.max_speed, 4.9);
+}
+
+// A vehicle held in place (as a safety filter holds it at a passage its margins do not
+// admit) for 60 s: with stall_s the explorer gives up each target after stall_s without
+// progress and tries another; without it, it replans (stale) to the same target for ever.
+nlohmann::json held_in_place(double stall_s) {
+  ExplorerParams p;
+  p.stall_s = stall_s;
+  Explorer ex(p);
+  const auto w = test::l_corridor();
+  const Vec3 pos{1.5, 1.5, 1.5};
+  for (int i = 0; i * 0.02 < 60; ++i) {
+    test::SyntheticScan scan;
+    cavern_scan sc{};
+    if (i % 5 == 0) {
+      scan = test::make_scan(w, pos, pos, 450);
+      sc = scan.scan();
+    }
+    ex.step(i * 0.02, pos, 0.0, i % 5 == 0 ? &sc : nullptr);
+  }
+  return nlohmann::json::parse(ex.diagnostics_json());
+}
+
+TEST(ClosedLoop, StallWatchdogGivesUpTargetsTheVehicleCannotReach) {
+  const auto off = held_in_place(0), on = held_in_place(5);
+  EXPECT_EQ(off["blacklist_reasons"]["stalled"], 0);
+  EXPECT_EQ(off["replan_reasons"]["stalled"], 0);
+  EXPECT_GE(off["replan_reasons"]["stale"].get<int>(), 4) << "the same target, replanned";
+  // a stall every 5 s or so, from 5 s on
+  EXPECT_GE(on["blacklist_reasons"]["stalled"].get<int>(), 8);
+  EXPECT_EQ(on["replan_reasons"]["stalled"], on["blacklist_reasons"]["stalled"]);
+  EXPECT_EQ(on["replan_reasons"]["stale"], 0) << "a stall comes first (5 s < 10 s)";
+  std::printf("held 60 s: stalled %d (stall_s 5) against stale replans %d (off)\n",
+              on["blacklist_reasons"]["stalled"].get<int>(),
+              off["replan_reasons"]["stale"].get<int>());
+}
+
+// A vehicle that follows its commands makes progress: the watchdog never fires, and the L
+// corridor is covered and done as without it.
+TEST(ClosedLoop, StallWatchdogStaysQuietWhileTheVehicleProgresses) {
+  ExplorerParams p;
+  p.stall_s = 5;
+  const Outcome o = explore(test::l_corridor(), {1.5, 1.5, 1.5}, 300, p);
+  EXPECT_GT(o.t_done, 0) << "never reported done";
+  EXPECT_GE(o.coverage, 0.95);
+  EXPECT_EQ(o.stalls, 0u);
 }
 
 }  // namespace

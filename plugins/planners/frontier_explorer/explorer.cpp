@@ -20,6 +20,8 @@ const char* to_string(ReplanReason r) {
       return "blocked";
     case ReplanReason::Retry:
       return "retry";
+    case ReplanReason::Stalled:
+      return "stalled";
   }
   return "?";
 }
@@ -150,6 +152,22 @@ bool Explorer::replan(double t, const Vec3& pos) {
   return ok;
 }
 
+bool Explorer::stalled(double t) {
+  if (p_.stall_s <= 0 || tracker_.empty()) return false;
+  const double left = tracker_.remaining_m();
+  // A new target (beyond the blacklist radius of the watched one) or progress restarts the
+  // clock; a replan to the same target keeps it, so replanning does not hide a stall.
+  if (!stall_watching_ || dist(target_, stall_target_) > p_.blacklist_radius_m ||
+      left < stall_best_m_ - p_.stall_progress_m) {
+    stall_watching_ = true;
+    stall_target_ = target_;
+    stall_best_m_ = left;
+    stall_t0_ = t;
+    return false;
+  }
+  return t - stall_t0_ > p_.stall_s;
+}
+
 Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan* scan) {
   Command cmd;
   if (scan) {
@@ -181,11 +199,17 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
   } else {
     if (!tracker_.empty()) tracker_.update(pos, p_.carrot_distance_m, 6.0, p_.carrot_max_chord_m);
     why = replan_reason(true, t, path_t0_, tracker_.remaining_m(), blocked_, p_);
+    if (why == ReplanReason::None && stalled(t)) why = ReplanReason::Stalled;
   }
   if (why != ReplanReason::None) {
     if (why == ReplanReason::NearEnd && frontiers_.contains(map_->key(target_))) {
       blacklist_.push_back(target_);  // got there and it is still a frontier: give it up
       ++blacklist_why_[kUnresolved];
+    }
+    if (why == ReplanReason::Stalled) {
+      blacklist_.push_back(target_);
+      ++blacklist_why_[kStalled];
+      stall_watching_ = false;
     }
     ++reason_count_[static_cast<int>(why)];
     blocked_ = false;
@@ -236,7 +260,7 @@ std::string Explorer::diagnostics_json() const {
   json clusters = json::array();
   for (const auto& c : last_clusters_) clusters.push_back({{"c", v3(c.centroid)}, {"n", c.size}});
   json reasons = json::object();
-  for (int r = 1; r < 6; ++r) reasons[to_string(static_cast<ReplanReason>(r))] = reason_count_[r];
+  for (int r = 1; r < kReplanReasons; ++r) reasons[to_string(static_cast<ReplanReason>(r))] = reason_count_[r];
   const double ns = static_cast<double>(std::max<size_t>(scans_, 1));
   const double nr = static_cast<double>(std::max<size_t>(replans_, 1));
   json j{{"done", done_},
@@ -251,7 +275,8 @@ std::string Explorer::diagnostics_json() const {
           {{"goal_infeasible", blacklist_why_[kGoalInfeasible]},
            {"no_path", blacklist_why_[kNoPath]},
            {"exhausted", blacklist_why_[kExhausted]},
-           {"unresolved", blacklist_why_[kUnresolved]}}},
+           {"unresolved", blacklist_why_[kUnresolved]},
+           {"stalled", blacklist_why_[kStalled]}}},
          {"replans", replans_},
          {"replan_reasons", reasons},
          {"map",

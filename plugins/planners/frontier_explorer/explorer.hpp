@@ -9,7 +9,11 @@
 //   near_end  the closest spline point is less than replan_near_end_m from the spline's end;
 //   stale     the path is older than replan_period_s;
 //   blocked   a newly occupied cell comes closer than collision_radius + margin / 2 to the
-//             remaining spline (half the margin so the spline's corner cutting does not count).
+//             remaining spline (half the margin so the spline's corner cutting does not count);
+//   stalled   (stall_s > 0) the path left to the current target has not become
+//             stall_progress_m shorter for stall_s (a safety filter holding the vehicle at a
+//             passage the planner's margin admits but the filter's does not): the target is
+//             given up.
 // A target that is unreachable, or still a frontier when the vehicle got there, is
 // blacklisted (frontiers within blacklist_radius_m of it are ignored). done = 1 once
 // min_scans_before_done scans are in and done_after_failures replans in a row find no
@@ -60,6 +64,8 @@ struct ExplorerParams {
   double waypoint_spacing_m = 1.0;
   double spline_ds_m = 0.1;
   double blacklist_radius_m = 1.0;
+  double stall_s = 0;             // 0 = off: give up a target after this long without progress
+  double stall_progress_m = 1.0;  // progress: the path left to the target shrinks this much
   int done_after_failures = 3;
   int min_scans_before_done = 5;
   bool yaw_to_heading = true;
@@ -67,7 +73,8 @@ struct ExplorerParams {
   double max_yaw_rate = 1.5;  // rad/s
 };
 
-enum class ReplanReason { None, Initial, NearEnd, Stale, Blocked, Retry };
+enum class ReplanReason { None, Initial, NearEnd, Stale, Blocked, Retry, Stalled };
+inline constexpr int kReplanReasons = 7;
 const char* to_string(ReplanReason r);
 
 // The replanning rule on its own (tests): which trigger fires, in priority order
@@ -125,15 +132,21 @@ class Explorer {
   Vec3 target_{};
   bool has_path_ = false, done_ = false, blocked_ = false;
   double path_t0_ = 0, last_attempt_t_ = -1e9;
+  // stall watchdog: the target being watched, the shortest path left to it so far and when
+  Vec3 stall_target_{};
+  double stall_best_m_ = 0, stall_t0_ = 0;
+  bool stall_watching_ = false;
   int failures_ = 0;
-  size_t scans_ = 0, replans_ = 0, reason_count_[6] = {0, 0, 0, 0, 0, 0};
+  size_t scans_ = 0, replans_ = 0, reason_count_[kReplanReasons] = {};
   double map_cpu_s_ = 0, map_cpu_max_s_ = 0, plan_cpu_s_ = 0, plan_cpu_max_s_ = 0;
   double frontier_cpu_s_ = 0;
   size_t rays_ = 0, points_ = 0, astar_calls_ = 0, astar_expansions_ = 0;
   // why targets were given up: no traversable cell near it, A* found none, A* ran out of
-  // expansions, reached and still a frontier
-  enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved };
-  size_t blacklist_why_[4] = {0, 0, 0, 0};
+  // expansions, reached and still a frontier, no progress towards it for stall_s
+  enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled };
+  size_t blacklist_why_[5] = {0, 0, 0, 0, 0};
+  // True once the path left to target_ has not shrunk by stall_progress_m for stall_s.
+  bool stalled(double t);
 };
 
 }  // namespace cavern::explore

@@ -64,6 +64,10 @@
 //   waypoint_spacing_m    [m]    > 0, default 1
 //   spline_ds_m           [m]    > 0, default 0.1
 //   blacklist_radius_m    [m]    >= 0, default 1
+//   stall_s               [s]    >= 0, default 0 (off): give up the target when the path left
+//                                to it has not become stall_progress_m shorter for this long
+//                                (replans to the same target do not restart the clock)
+//   stall_progress_m      [m]    > 0, default 1
 //   done_after_failures          integer >= 1, default 3
 //   min_scans_before_done        integer >= 0, default 5
 //   yaw_to_heading               boolean, default true
@@ -74,8 +78,8 @@
 // diagnostics() (stored once at the end of a run):
 //   {"done", "path": [[x,y,z]...] (<= ~100), "spline": [...] (<= ~100), "carrot", "target",
 //    "clusters": [{"c": [x,y,z], "n": cells}] (the 20 best of the last replan), "frontiers",
-//    "blacklisted", "blacklist_reasons": {"goal_infeasible","no_path","exhausted","unresolved"},
-//    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry"},
+//    "blacklisted", "blacklist_reasons": {"goal_infeasible","no_path","exhausted","unresolved","stalled"},
+//    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry","stalled"},
 //    "map": {"resolution_m","nodes","memory_bytes"},
 //    "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","frontier_cpu_s",
 //                "ms_per_scan","max_ms_per_scan"},      <- cpu_s is the engine's cpu_s.mapping
@@ -126,6 +130,8 @@ class FrontierExplorer {
     double waypoint_spacing_m = 1.0;
     double spline_ds_m = 0.1;
     double blacklist_radius_m = 1.0;
+    double stall_s = 0;
+    double stall_progress_m = 1.0;
     int done_after_failures = 3;
     int min_scans_before_done = 5;
     bool yaw_to_heading = true;

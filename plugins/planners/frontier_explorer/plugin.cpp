@@ -70,6 +70,13 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
       number("spline_ds_m", &P::spline_ds_m, "m", "spline discretisation", positive()),
       number("blacklist_radius_m", &P::blacklist_radius_m, "m",
              "frontiers near a given-up target are ignored", non_negative()),
+      number("stall_s", &P::stall_s, "s",
+             "give up the target after this long without stall_progress_m of progress along "
+             "the path (0 = off)",
+             non_negative()),
+      number("stall_progress_m", &P::stall_progress_m, "m",
+             "how much shorter the path left to the target must become to count as progress",
+             positive()),
       integer("done_after_failures", &P::done_after_failures, "",
               "replans without a reachable cluster before done", Range{1, 1000, false, false}),
       integer("min_scans_before_done", &P::min_scans_before_done, "",
@@ -115,6 +122,8 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.waypoint_spacing_m = p.waypoint_spacing_m;
   e.spline_ds_m = p.spline_ds_m;
   e.blacklist_radius_m = p.blacklist_radius_m;
+  e.stall_s = p.stall_s;
+  e.stall_progress_m = p.stall_progress_m;
   e.done_after_failures = p.done_after_failures;
   e.min_scans_before_done = p.min_scans_before_done;
   e.yaw_to_heading = p.yaw_to_heading;
