@@ -101,7 +101,11 @@ TEST_P(ParamDefaultsTest, DocumentedAndRoundTrip) {
     const std::string key = e.at("key");
     ASSERT_TRUE(defaults.contains(key)) << key;
     EXPECT_EQ(e.at("default"), defaults.at(key)) << key;
-    EXPECT_FALSE(e.at("unit").get<std::string>().empty()) << key << " has no unit";
+    // every quantity has a unit; a switch (boolean) has none
+    if (e.at("type") != "boolean")
+      EXPECT_FALSE(e.at("unit").get<std::string>().empty()) << key << " has no unit";
+    else
+      EXPECT_TRUE(e.at("unit").get<std::string>().empty()) << key;
     EXPECT_FALSE(e.at("doc").get<std::string>().empty()) << key;
   }
   EXPECT_EQ(t.parse_to_json(defaults.dump()), defaults);
