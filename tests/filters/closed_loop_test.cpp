@@ -28,10 +28,11 @@ struct RunStats {
 };
 
 // Flies from hover at (x0, 0, 1.5) under the command (vx_in, 0, 0) through the filter, with
-// force_x N along +x (towards the wall) until force_until.
+// force_x N along +x (towards the wall) until force_until and force_after N from then on.
 template <class Filter>
 RunStats fly(Filter& filter, QuadOwned& q, double seconds, double force_x = 0.0,
-             double force_until = 1e9, double x0 = 0.0, double vx_in = 5.0) {
+             double force_until = 1e9, double x0 = 0.0, double vx_in = 5.0,
+             double force_after = 0.0) {
   Cloud wall = Cloud::wall_x(kWallX, 0, 1.5, 3.0, 0.15);
   Plant plant(vehicle_ref(q), 0.001, 0.01);
   const double p0[3] = {x0, 0, 1.5};
@@ -50,7 +51,7 @@ RunStats fly(Filter& filter, QuadOwned& q, double seconds, double force_x = 0.0,
       st.min_h_T = std::min(st.min_h_T, out.h_T);
       if (out.h_T < 0) ++st.ticks_negative;
     }
-    const double d[3] = {k * 0.01 < force_until ? force_x : 0.0, 0, 0};
+    const double d[3] = {k * 0.01 < force_until ? force_x : force_after, 0, 0};
     plant.step(out.v_safe, d);
     const double c = kWallX - x[0] - kRadius;
     st.min_clearance = std::min(st.min_clearance, c);
@@ -141,6 +142,37 @@ TEST(ClosedLoop, RetreatHoldsTheHoverOffAWallThatStopAndHoverDriftsTowards) {
   EXPECT_GE(st[1].min_clearance, 0.2);
   EXPECT_GT(st[1].min_clearance, st[0].min_clearance + 0.1);
   EXPECT_GT(final_clearance[1], 0.5);
+}
+
+// The paper cave's contacts (session 13): an approach against the force winds the integral
+// towards the wall (the vehicle lags its command), then the force turns towards the wall as
+// the filter stops the vehicle. The band freezes the wound integral while the braking error is
+// large, so it keeps tilting the vehicle towards the wall; integral_unwind discharges it.
+// The nominal backup with the force observer (the cave's filter), commanded at 3 m/s from 12 m
+// out, 1 N against the approach for 2.5 s, then 1 N towards the wall.
+TEST(ClosedLoop, IntegralUnwindKeepsTheStopOffTheWallWhenTheForceTurns) {
+  RunStats st[2];
+  for (int unwind = 0; unwind < 2; ++unwind) {
+    plugins::Quadrotor16Model::Params qp;
+    qp.gain_v_i = 0.3;
+    qp.gain_vz_i = 1.5;
+    qp.integral_unwind = unwind == 1;
+    QuadOwned q{plugins::Quadrotor16Model(qp)};
+    StopHoverOwned bk;
+    filters::BackupParams p;
+    p.force_observer_s = 0.5;
+    filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+    st[unwind] = fly(f, q, 10.0, -1.0, 2.5, 0.0, 3.0, 1.0);
+    std::printf("%s: min clearance %.3f m, final x %.2f, min h_T %.4f\n",
+                unwind ? "unwind" : "frozen integral", st[unwind].min_clearance,
+                st[unwind].final_x, st[unwind].min_h_T);
+  }
+  // Frozen: once stopped, the integral's 0.08 rad and the force need a 0.85 m/s error from
+  // the P term, beyond the band, so the integral never moves again and the vehicle drifts
+  // through the wall (-1.76 m measured). Unwound: it stops 0.095 m off the wall.
+  EXPECT_TRUE(st[0].collided);
+  EXPECT_FALSE(st[1].collided);
+  EXPECT_GT(st[1].min_clearance, 0.05);
 }
 
 TEST(ClosedLoop, SoundModeNeverEndsATickWithNegativeBarrier) {
