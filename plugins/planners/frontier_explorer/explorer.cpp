@@ -113,10 +113,9 @@ bool Explorer::replan(double t, const Vec3& pos) {
         trapped = true;
         break;
       }
-      ++blacklist_why_[r.goal_infeasible ? kGoalInfeasible
-                       : r.exhausted     ? kExhausted
-                                         : kNoPath];
-      blacklist_.push_back(goal);
+      give_up(goal, r.goal_infeasible ? kGoalInfeasible
+                    : r.exhausted     ? kExhausted
+                                      : kNoPath);
       ++failed;
       continue;
     }
@@ -202,13 +201,10 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     if (why == ReplanReason::None && stalled(t)) why = ReplanReason::Stalled;
   }
   if (why != ReplanReason::None) {
-    if (why == ReplanReason::NearEnd && frontiers_.contains(map_->key(target_))) {
-      blacklist_.push_back(target_);  // got there and it is still a frontier: give it up
-      ++blacklist_why_[kUnresolved];
-    }
+    if (why == ReplanReason::NearEnd && frontiers_.contains(map_->key(target_)))
+      give_up(target_, kUnresolved);  // got there and it is still a frontier
     if (why == ReplanReason::Stalled) {
-      blacklist_.push_back(target_);
-      ++blacklist_why_[kStalled];
+      give_up(target_, kStalled);
       stall_watching_ = false;
     }
     ++reason_count_[static_cast<int>(why)];

@@ -145,6 +145,10 @@ class Explorer {
   // expansions, reached and still a frontier, no progress towards it for stall_s
   enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled };
   size_t blacklist_why_[5] = {0, 0, 0, 0, 0};
+  void give_up(const Vec3& target, int why) {
+    blacklist_.push_back(target);
+    ++blacklist_why_[why];
+  }
   // True once the path left to target_ has not shrunk by stall_progress_m for stall_s.
   bool stalled(double t);
 };
