@@ -178,26 +178,35 @@ TEST(ClosedLoop, IntegralUnwindKeepsTheStopOffTheWallWhenTheForceTurns) {
 TEST(ClosedLoop, SoundModeNeverEndsATickWithNegativeBarrier) {
   // The invariant holds by construction for the nominal flow (the plant follows the model).
   // In robust mode each tick starts a fresh box around the new estimate, which need not lie
-  // in the previous tick's tube: recorded, not asserted.
-  for (bool robust : {false, true}) {
+  // in the previous tick's tube; with the commitment (sound_fallback "committed", the
+  // default) the committed tail is the certificate then, and on this fixed cloud h_T never
+  // ends a tick below 0. Without it (sound_fallback "backup") it does.
+  struct Case {
+    bool robust;
+    const char* fallback;
+  };
+  int negative[3] = {0, 0, 0};
+  const Case cases[3] = {{false, "committed"}, {true, "committed"}, {true, "backup"}};
+  for (int c = 0; c < 3; ++c) {
     QuadOwned q;
     StopHoverOwned bk;
     filters::BackupParams p;
     p.mode = "sound";
-    p.robust = robust;
+    p.robust = cases[c].robust;
+    p.sound_fallback = cases[c].fallback;
     filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
     const auto st = fly(f, q, 8.0);
     std::printf(
-        "backup sound %s: min clearance %.3f m, max speed %.2f, min h_T %.4f, ticks "
-        "with h_T<0: %d\n",
-        robust ? "robust" : "nominal", st.min_clearance, st.max_speed, st.min_h_T,
-        st.ticks_negative);
-    if (!robust) {
-      EXPECT_EQ(st.ticks_negative, 0);
-      EXPECT_GE(st.min_h_T, 0.0);
-    }
+        "backup sound %s, fallback %s: min clearance %.3f m, max speed %.2f, min h_T %.4f, "
+        "ticks with h_T<0: %d, tail ticks %ld\n",
+        cases[c].robust ? "robust" : "nominal", cases[c].fallback, st.min_clearance,
+        st.max_speed, st.min_h_T, st.ticks_negative, f.tail_ticks());
+    negative[c] = st.ticks_negative;
     EXPECT_FALSE(st.collided);
   }
+  EXPECT_EQ(negative[0], 0);
+  EXPECT_EQ(negative[1], 0);
+  EXPECT_GT(negative[2], 10);  // measured 41 of 800 (min h_T -0.025 m)
 }
 
 // horizon_end = "settled": the trajectory ends once the nominal has settled in S_b. From

@@ -34,6 +34,11 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
                 between(0, 30)),
         number("sound_tolerance_m", &P::sound_tolerance_m, "m",
                "sound: accepted trajectories have h_T >= this", non_negative()),
+        string("sound_fallback", &P::sound_fallback,
+               "sound, when even lambda = 0 is rejected: committed (follow the tail of the "
+               "last accepted trajectory while it is the better certificate) or backup (the "
+               "backup from x_hat)",
+               {"committed", "backup"}),
         integer("interval_substeps", &P::interval_substeps, "",
                 "robust: enclosure steps per integration step", between(1, 64)),
         string("robust_backup_set", &P::robust_backup_set,
@@ -98,6 +103,7 @@ void BackupFilter::init() {
   if (!(control_dt_ > 0)) throw std::runtime_error("backup filter: control_dt must be > 0");
   h_ = p_.step_s > 0 ? p_.step_s : control_dt_;
   sound_ = p_.mode == "sound";
+  commit_ = sound_ && p_.sound_fallback == "committed";
   settled_end_ = p_.horizon_end == "settled";
   const size_t n = pred_.n();
   icfg_.halfwidth.assign(n, 0.0);
@@ -263,58 +269,87 @@ BackupFilter::Evaluation BackupFilter::evaluate_once(const double* x_hat, const 
       integrate_interval(pred_, w.nom, x_hat, icfg_, w.ivl);
     ev.ok = w.ivl.ok;
     if (ev.ok) {
-      // Segment boxes, chunked (see the header): a chunk's hull distance is a lower bound of
-      // each of its segments'. Chunks are visited by increasing hull distance; one that
-      // cannot lower h_min any more is not refined, so h_min is the same as with every chunk
-      // refined. Its per-step values then keep the hull's bound, unless exact_steps asks.
-      constexpr size_t kChunk = 8;
-      const double enough = 3.0 * p_.delta_m;
-      w.chunks.clear();
-      for (size_t c = 0; c < steps; c += kChunk) {
-        const size_t e = std::min(steps, c + kChunk);
-        double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-        for (size_t k = c; k < e; ++k)
-          for (int a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], w.ivl.seg_box[k * 6 + a]);
-            hi[a] = std::max(hi[a], w.ivl.seg_box[k * 6 + 3 + a]);
-          }
-        const double hc = box_barrier(obs, lo, hi, inflate);
-        w.chunks.push_back({std::isnan(hc) ? -INFINITY : hc, c});  // NaN: always refined
-      }
-      std::sort(w.chunks.begin(), w.chunks.end());
-      for (const auto& [hc, c] : w.chunks) {
-        const size_t e = std::min(steps, c + kChunk);
-        const bool refine = hc < enough && (exact_steps || !(hc >= ev.h_min));
-        if (!refine) {
-          for (size_t k = c; k <= e; ++k) w.h[k] = std::min(w.h[k], hc);
-          if (hc >= enough) ev.h_min = std::min(ev.h_min, hc);
-          continue;
-        }
-        for (size_t k = c; k < e; ++k) {
-          const double hs =
-              box_barrier(obs, &w.ivl.seg_box[k * 6], &w.ivl.seg_box[k * 6 + 3], inflate);
-          w.h[k] = std::min(w.h[k], hs);
-          w.h[k + 1] = std::min(w.h[k + 1], hs);
-          ev.h_min = std::min(ev.h_min, hs);
-        }
-      }
-      if (steps == 0) {
-        ev.h_min = box_barrier(obs, &w.ivl.point_box[0], &w.ivl.point_box[3], inflate);
-        w.h[0] = ev.h_min;
-      }
+      ev.h_min = tube_min(obs, w.ivl, 0, inflate, exact_steps, w.chunks, w.h.data());
       ev.h_b = (p_.robust_backup_set == "box" && w.ivl.h_b_provided)
                    ? w.ivl.h_b_lower
                    : pred_.backup_set(w.nom.final_state());
     }
   }
-  if (ev.ok) {
-    const double hb_term = ev.h_b >= 0 ? INFINITY : std::min(p_.backup_set_scale * ev.h_b, -1e-12);
-    ev.h_T = std::min(ev.h_min, hb_term);
-  } else {
-    ev.h_T = -INFINITY;
-  }
+  ev.h_T = ev.ok ? with_backup_set(ev.h_min, ev.h_b) : -INFINITY;
   w.ev = ev;
   return ev;
+}
+
+double BackupFilter::with_backup_set(double h_min, double h_b) const {
+  const double hb_term = h_b >= 0 ? INFINITY : std::min(p_.backup_set_scale * h_b, -1e-12);
+  return std::min(h_min, hb_term);
+}
+
+double BackupFilter::tube_min(const cavern_obstacles* obs, const IntervalFlow& f, size_t k0,
+                              double inflate, bool exact_steps,
+                              std::vector<std::pair<double, size_t>>& chunks, double* h) const {
+  // Segment boxes, chunked (see the header): a chunk's hull distance is a lower bound of
+  // each of its segments'. Chunks are visited by increasing hull distance; one that cannot
+  // lower the minimum any more is not refined, so the minimum is the same as with every
+  // chunk refined. Its per-step values then keep the hull's bound, unless exact_steps asks.
+  constexpr size_t kChunk = 8;
+  const size_t steps = f.steps;
+  const double enough = 3.0 * p_.delta_m;
+  double h_min = INFINITY;
+  chunks.clear();
+  for (size_t c = k0; c < steps; c += kChunk) {
+    const size_t e = std::min(steps, c + kChunk);
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t k = c; k < e; ++k)
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], f.seg_box[k * 6 + a]);
+        hi[a] = std::max(hi[a], f.seg_box[k * 6 + 3 + a]);
+      }
+    const double hc = box_barrier(obs, lo, hi, inflate);
+    chunks.push_back({std::isnan(hc) ? -INFINITY : hc, c});  // NaN: always refined
+  }
+  std::sort(chunks.begin(), chunks.end());
+  for (const auto& [hc, c] : chunks) {
+    const size_t e = std::min(steps, c + kChunk);
+    const bool refine = hc < enough && (exact_steps || !(hc >= h_min));
+    if (!refine) {
+      if (h)
+        for (size_t k = c; k <= e; ++k) h[k] = std::min(h[k], hc);
+      if (hc >= enough) h_min = std::min(h_min, hc);
+      continue;
+    }
+    for (size_t k = c; k < e; ++k) {
+      const double hs = box_barrier(obs, &f.seg_box[k * 6], &f.seg_box[k * 6 + 3], inflate);
+      if (h) {
+        h[k] = std::min(h[k], hs);
+        h[k + 1] = std::min(h[k + 1], hs);
+      }
+      h_min = std::min(h_min, hs);
+    }
+  }
+  if (k0 >= steps) {  // no segment left: the point box at k0
+    h_min = box_barrier(obs, &f.point_box[k0 * 6], &f.point_box[k0 * 6 + 3], inflate);
+    if (h) h[k0] = h_min;
+  }
+  return h_min;
+}
+
+double BackupFilter::committed_tail(double t, const cavern_obstacles* obs, size_t* j) {
+  if (!has_commit_) return -INFINITY;
+  const NominalTrajectory& nom = committed_.nom;
+  const double s = (t - commit_t_) / nom.h;
+  if (!(s >= 0)) return -INFINITY;
+  *j = static_cast<size_t>(std::llround(s));
+  if (*j >= nom.steps) return -INFINITY;  // no command left: the tail has been flown
+  const double inflate = pred_.radius() + p_.hard_margin_m;
+  double h_min;
+  if (!p_.robust)
+    h_min = min_cloud_barrier(obs, nom, *j, inflate, committed_.chunks);
+  else if (committed_.ivl.ok)
+    h_min = tube_min(obs, committed_.ivl, *j, inflate, false, committed_.chunks, nullptr);
+  else
+    return -INFINITY;
+  return with_backup_set(h_min, committed_.ev.h_b);
 }
 
 void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& out) {
@@ -367,6 +402,27 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
       }
       lambda = lo;
     }
+    // The commitment (header: sound_fallback). An accepted trajectory becomes the committed
+    // one; when nothing is accepted, the committed tail, re-checked on this tick's cloud, is
+    // followed while it is the better certificate.
+    shown_committed_ = false;
+    shown_from_ = 0;
+    if (commit_) {
+      size_t j = 0;
+      if (ev.h_T >= tol) {
+        std::swap(committed_, best_);
+        shown_committed_ = true;
+        has_commit_ = true;
+        commit_t_ = in.t;
+      } else if (const double tail = committed_tail(in.t, in.obstacles, &j); tail > ev.h_T) {
+        std::copy_n(committed_.nom.command(j), 4, v_b);
+        lambda = 0.0;
+        ev.h_T = tail;
+        shown_committed_ = true;
+        shown_from_ = j;
+        ++tail_ticks_;
+      }
+    }
   }
 
   blend(lambda, in.v_in, v_b, out.v_safe);
@@ -381,21 +437,22 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
 
 void BackupFilter::write_traj(cavern_filter_output& out) const {
   if (!out.traj || out.traj_capacity == 0) return;
-  const NominalTrajectory& nom = best_.nom;
+  const Work& w = shown();
+  const NominalTrajectory& nom = w.nom;
   const size_t total = nom.steps + 1;
-  if (nom.x.size() < total * nom.n) return;
-  const size_t stride = (total + out.traj_capacity - 1) / out.traj_capacity;
-  const bool boxes = p_.robust && best_.ivl.ok && best_.ivl.point_box.size() >= total * 6;
+  if (nom.x.size() < total * nom.n || shown_from_ >= total) return;
+  const size_t stride = (total - shown_from_ + out.traj_capacity - 1) / out.traj_capacity;
+  const bool boxes = p_.robust && w.ivl.ok && w.ivl.point_box.size() >= total * 6;
   uint32_t c = 0;
-  for (size_t k = 0; k < total && c < out.traj_capacity; k += stride) {
+  for (size_t k = shown_from_; k < total && c < out.traj_capacity; k += stride) {
     cavern_traj_sample& s = out.traj[c++];
-    s.t = static_cast<double>(k) * nom.h;
+    s.t = static_cast<double>(k - shown_from_) * nom.h;
     for (int a = 0; a < 3; ++a) {
       s.position[a] = nom.state(k)[a];
-      s.box_lo[a] = boxes ? best_.ivl.point_box[k * 6 + a] : s.position[a];
-      s.box_hi[a] = boxes ? best_.ivl.point_box[k * 6 + 3 + a] : s.position[a];
+      s.box_lo[a] = boxes ? w.ivl.point_box[k * 6 + a] : s.position[a];
+      s.box_hi[a] = boxes ? w.ivl.point_box[k * 6 + 3 + a] : s.position[a];
     }
-    const double hk = k < best_.h.size() ? best_.h[k] : NAN;
+    const double hk = k < w.h.size() ? w.h[k] : NAN;
     s.h = std::isfinite(hk) ? hk : 1e9;
   }
   out.traj_count = c;

@@ -59,6 +59,21 @@
 // accepted one, extended by control_dt inside S_b) is safe: h_T >= 0 at every tick by
 // construction. The tolerance absorbs the integration mismatch between the prediction
 // (step_s) and the plant (physics_dt). step_s should divide control_dt (default: equal).
+// That argument needs the state at k+1 to lie on the accepted trajectory. In robust mode it
+// does not: the candidate at k+1 starts from a fresh box around the new estimate, which is
+// not inside the accepted tube's slice at t + control_dt (the estimate noise is independent
+// from tick to tick, and the open-loop box of a pitching vehicle widens within a tick), and
+// on wall_dash 473 of 600 ticks had h_T < 0 (session 13). sound_fallback = "committed"
+// (default) keeps what the argument does give: the accepted trajectory is committed, and
+// when even lambda = 0 is rejected the filter follows the committed trajectory's tail,
+// replaying the backup commands the prediction used (the tube was computed for that input
+// sequence, from a box that held the true state), as long as the tail re-checked against
+// this tick's cloud (a new scan may show more of the wall) has the higher h_T. h_T is then
+// the tail's: the certificate of the trajectory being flown. Once the tail has been flown to
+// its end (T after the commit) only the fresh candidates are left. "backup" is the
+// uncommitted variant: the pure backup from x_hat, h_T the fresh lambda = 0 candidate's.
+// The tail is valid only if the plant got the committed command: the filter must be the
+// last of the chain to change v_safe (a later geofence breaks it).
 //
 // Params (key, unit, default):
 //  horizon_s              s     1.5      backup horizon T
@@ -75,6 +90,8 @@
 //  interval_substeps      -     3        robust: enclosure steps per step_s (interval_flow.hpp)
 //  bisection_steps        -     6        sound: halvings of lambda
 //  sound_tolerance_m      m     0.01     sound: accepted trajectories have h_T >= this
+//  sound_fallback         -     "committed" sound, when lambda = 0 is rejected: "committed"
+//                                        (the committed tail, see above) | "backup"
 //  robust_backup_set      -     "nominal" robust: "nominal" | "box", how h_b(phi_T) is checked
 //  horizon_end            -     "fixed"  "fixed": T = horizon_s (the paper) | "settled": the
 //                                        trajectory ends at the first step (after the held
@@ -160,6 +177,7 @@ struct BackupParams {
   double other_state_rel_bound = 0.0;
   int bisection_steps = 6;
   double sound_tolerance_m = 0.01;
+  std::string sound_fallback = "committed";
   std::string robust_backup_set = "nominal";
   int interval_substeps = 3;
   std::string horizon_end = "fixed";
@@ -206,9 +224,14 @@ class BackupFilter {
   const Params& params() const { return p_; }
   const Predictor& predictor() const { return pred_; }
   double step() const { return h_; }
-  // The trajectory of the last decision (nominal states and, robust, the boxes).
-  const NominalTrajectory& nominal() const { return best_.nom; }
-  const IntervalFlow& boxes() const { return best_.ivl; }
+  // The trajectory of the last decision (nominal states and, robust, the boxes); in sound
+  // mode while a committed tail is followed, the committed trajectory from its start (the
+  // tail begins at step tail_step()).
+  const NominalTrajectory& nominal() const { return shown().nom; }
+  const IntervalFlow& boxes() const { return shown().ivl; }
+  size_t tail_step() const { return shown_from_; }
+  // Sound mode: ticks at which the committed tail was followed.
+  long tail_ticks() const { return tail_ticks_; }
   // The nominal trajectory of the last evaluate() call (the one whose h_T it returned).
   const NominalTrajectory& evaluated() const { return scratch_.nom; }
   int flows_last_tick() const { return flows_; }
@@ -234,6 +257,17 @@ class BackupFilter {
   // tube = sampled: fills w.ivl (boxes, h_b over the runs) from the corner runs.
   void sampled_tube(const double* x_hat, const double* v_hold, double t_hold, Work& w) const;
   void write_traj(cavern_filter_output& out) const;
+  const Work& shown() const { return shown_committed_ ? committed_ : best_; }
+  // Eq. 9's min with the backup-set term (header, 2.).
+  double with_backup_set(double h_min, double h_b) const;
+  // Robust: min of h over the segment boxes k0.. of f (chunked, see the header); per-step
+  // values into h (steps + 1, may be null).
+  double tube_min(const cavern_obstacles* obs, const IntervalFlow& f, size_t k0, double inflate,
+                  bool exact_steps, std::vector<std::pair<double, size_t>>& chunks,
+                  double* h) const;
+  // Sound, committed: h_T of the committed trajectory's tail at time t on this cloud, and its
+  // step j; -inf when there is none (no commit, or flown to its end).
+  double committed_tail(double t, const cavern_obstacles* obs, size_t* j);
 
   Params p_;
   Predictor pred_;
@@ -241,6 +275,7 @@ class BackupFilter {
   double control_dt_ = 0.01;
   double h_ = 0.01;
   bool sound_ = false;
+  bool commit_ = false;
   bool settled_end_ = false;
   bool sampled_ = false;
   IntervalFlowConfig icfg_;
@@ -250,6 +285,12 @@ class BackupFilter {
   bool observe_ = false, observe_min_ = true;
   ForceObserver observer_;
   Work scratch_, best_, alt_;
+  Work committed_;          // sound, committed: the last accepted trajectory
+  bool has_commit_ = false;
+  double commit_t_ = 0;     // the tick time it was accepted at
+  bool shown_committed_ = false;  // the last decision is committed_ (else best_)
+  size_t shown_from_ = 0;
+  long tail_ticks_ = 0;
   int flows_ = 0;
   long tick_ = 0;
 };
