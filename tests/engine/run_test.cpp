@@ -25,6 +25,7 @@ const std::vector<std::string> kSummaryKeys = {"scenario",
                                                "min_clearance_m",
                                                "min_cloud_distance_m",
                                                "min_barrier",
+                                               "barrier_negative_share",
                                                "mean_desired_speed_mps",
                                                "mean_speed_mps",
                                                "max_speed_mps",
@@ -239,6 +240,34 @@ TEST(Run, LogStateAppendsTheWholeStateByName) {
     EXPECT_EQ(st[std::string("state.") + k], st[k]) << k;
     EXPECT_EQ(st[k], plain[k]) << "logging the state does not change the run: " << k;
   }
+}
+
+// barrier_negative_share: the share of control ticks with h_T < 0 (the timeseries logs every
+// tick at 100 Hz), null without a filter that reports h_T. wall_dash's first second behind the
+// robust backup: h_T goes below 0 once the pitched fan has put the floor in the cloud.
+TEST(Run, BarrierNegativeShareCountsTheTicksBelowZero) {
+  TempDir dir;
+  const std::string sc = source_path("scenarios/wall_dash.json");
+  const std::string common = " --set /duration_s=1 --set /output/log_rate_hz=100 --quiet";
+  ASSERT_EQ(run_cavern("run '" + sc + "' --out '" + (dir / "pass") + "'" + common).code, 0);
+  EXPECT_TRUE(read_json(dir / "pass/summary.json")["barrier_negative_share"].is_null());
+  ASSERT_EQ(run_cavern("run '" + sc + "' --out '" + (dir / "robust") + "'" + common +
+                       R"( --set '/filters=[{"plugin":"backup","params":{"robust":true}}]')")
+                .code,
+            0);
+  Json s = read_json(dir / "robust/summary.json");
+  auto ts = read_csv(dir / "robust/timeseries.csv");
+  size_t finite = 0, negative = 0;
+  for (double h : ts["h_T"])
+    if (std::isfinite(h)) {
+      ++finite;
+      if (h < 0) ++negative;
+    }
+  ASSERT_EQ(finite, 100u);
+  EXPECT_GT(negative, 0u);
+  EXPECT_LT(negative, finite);
+  EXPECT_DOUBLE_EQ(s["barrier_negative_share"].get<double>(),
+                   static_cast<double>(negative) / static_cast<double>(finite));
 }
 
 TEST(Run, AnotherSeedChangesTheDisturbance) {

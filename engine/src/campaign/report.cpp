@@ -83,7 +83,7 @@ const std::vector<std::string>& report_metrics() {
       "min_clearance_m", "min_cloud_distance_m", "min_barrier",       "mean_desired_speed_mps",
       "mean_speed_mps",  "max_speed_mps",        "intervention_mean", "coverage",
       "explored_time_s", "distance_flown_m",     "plugin_faults",     "sim_time_s",
-      "outside_cave_s"};
+      "outside_cave_s",  "barrier_negative_share"};
   return m;
 }
 

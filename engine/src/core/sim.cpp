@@ -288,7 +288,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   };
   double min_barrier = kNaN, min_cloud = kNaN, max_speed = 0, dist_flown = 0;
   double sum_speed = 0, sum_des = 0, sum_interv = 0;
-  long n_log = 0, n_interv = 0;
+  long n_log = 0, n_interv = 0, n_barrier = 0, n_barrier_negative = 0;
   std::vector<double> filter_us;
   filter_us.reserve(std::min<size_t>(static_cast<size_t>(total_steps / ratio + 1), 1u << 20));
   double cpu_physics = 0, cpu_filters = 0, cpu_planner = 0, cpu_io = 0, cpu_mapping = 0;
@@ -487,8 +487,11 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
                  << '\n';
       cpu_filters += chain_cpu;
       cpu_io += traj_cpu;
-      if (std::isfinite(h_T))
+      if (std::isfinite(h_T)) {
         min_barrier = std::isnan(min_barrier) ? h_T : std::min(min_barrier, h_T);
+        ++n_barrier;
+        if (h_T < 0) ++n_barrier_negative;
+      }
       if (std::isfinite(lambda)) {
         sum_interv += 1.0 - std::clamp(lambda, 0.0, 1.0);
         ++n_interv;
@@ -619,6 +622,9 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   s["min_clearance_m"] = num_or_null(ms.min_clearance_m);
   s["min_cloud_distance_m"] = num_or_null(min_cloud);
   s["min_barrier"] = num_or_null(min_barrier);
+  s["barrier_negative_share"] =
+      n_barrier ? Json(static_cast<double>(n_barrier_negative) / static_cast<double>(n_barrier))
+                : Json(nullptr);
   s["mean_desired_speed_mps"] = n_log ? sum_des / static_cast<double>(n_log) : 0.0;
   s["mean_speed_mps"] = n_log ? sum_speed / static_cast<double>(n_log) : 0.0;
   s["max_speed_mps"] = max_speed;
