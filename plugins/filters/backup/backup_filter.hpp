@@ -225,11 +225,9 @@ class BackupFilter {
   const Predictor& predictor() const { return pred_; }
   double step() const { return h_; }
   // The trajectory of the last decision (nominal states and, robust, the boxes); in sound
-  // mode while a committed tail is followed, the committed trajectory from its start (the
-  // tail begins at step tail_step()).
+  // mode while a committed tail is followed, the committed trajectory from its start.
   const NominalTrajectory& nominal() const { return shown().nom; }
   const IntervalFlow& boxes() const { return shown().ivl; }
-  size_t tail_step() const { return shown_from_; }
   // Sound mode: ticks at which the committed tail was followed.
   long tail_ticks() const { return tail_ticks_; }
   // The nominal trajectory of the last evaluate() call (the one whose h_T it returned).
