@@ -41,6 +41,14 @@ std::string lidar_case() {
   return j.dump();
 }
 
+// The faces of unknown space with a LIDAR but a planner without a map.
+std::string unknown_case() {
+  Json j = base_scenario();
+  j["world"] = {{"mesh", source_path("assets/worlds/wall.ply")}};
+  j["sensors"] = {{"lidar", Json::object()}, {"obstacles", {{"unknown", {{"within_m", 4}}}}}};
+  return j.dump();
+}
+
 std::vector<BadCase> cases() {
   std::string deep(100000, '[');
   return {
@@ -69,6 +77,18 @@ std::vector<BadCase> cases() {
        "/sensors/lidar: a LIDAR needs a world"},
       {"obstacle_index", with("/sensors", Json{{"obstacles", {{"index", "octree"}}}}), "",
        "/sensors/obstacles/index: expected \"windowed\" or \"single\""},
+      {"unknown_without_lidar",
+       with("/sensors", Json{{"obstacles", {{"unknown", {{"within_m", 4}}}}}}), "",
+       "/sensors/obstacles/unknown: needs a LIDAR (sensors.lidar)"},
+      {"unknown_without_map", unknown_case(), "",
+       "/sensors/obstacles/unknown: needs a planner with a map (known()); planner "
+       "constant_velocity has none"},
+      {"unknown_filter_name",
+       with("/sensors", Json{{"obstacles", {{"unknown", {{"filters", {"backup"}}}}}}}), "",
+       "/sensors/obstacles/unknown/filters/0: expected the plugin name of one of the scenario's "
+       "filters"},
+      {"unknown_cell", with("/sensors", Json{{"obstacles", {{"unknown", {{"cell_m", 0}}}}}}), "",
+       "/sensors/obstacles/unknown/cell_m: expected a number of metres in [0.05, 1]"},
       {"set_override", base_scenario().dump(), "--set /duration_s=-5",
        "/duration_s: expected a positive number"},
       {"set_into_scalar", base_scenario().dump(), "--set /duration_s/x=1",

@@ -42,10 +42,14 @@ TEST(Obstacles, EmptyCloud) {
 }
 
 namespace {
-// 300 random queries of every kind against a brute force over pts (= o.points()).
-void expect_brute_force(const Obstacles& o, const std::vector<double>& pts, uint64_t seed) {
+// 300 random queries of every kind against a brute force over pts (= o.points(); without
+// extra, its first sensed_size() points).
+void expect_brute_force(const Obstacles& o, const std::vector<double>& pts, uint64_t seed,
+                        bool extra = true) {
   const size_t n = pts.size() / 3;
-  ASSERT_EQ(o.size(), n);
+  ASSERT_EQ(extra ? o.size() : o.sensed_size(), n);
+  const cavern_obstacles& abi = extra ? o.abi() : o.sensed_abi();
+  ASSERT_EQ(abi.count, n);
   std::mt19937_64 rng(seed + 100);
   std::uniform_real_distribution<double> u(-14, 14), s(0, 4);
   for (int q = 0; q < 300; ++q) {
@@ -58,16 +62,18 @@ void expect_brute_force(const Obstacles& o, const std::vector<double>& pts, uint
       if (d < best) best = d, bi = i;
     }
     size_t idx = 0;
-    EXPECT_NEAR(o.nearest(p, &idx), best, 1e-12);
+    EXPECT_NEAR(o.nearest(p, &idx, extra), best, 1e-12);
     EXPECT_EQ(idx, bi);
     // box distance, boxes of assorted shapes, some containing points
     const Eigen::Vector3d half(s(rng), s(rng), 0.1 * s(rng));
     const Eigen::Vector3d lo = p - half, hi = p + half;
     double bb = 1e300;
     for (size_t i = 0; i < n; ++i) bb = std::min(bb, box_point(lo, hi, at(pts, i)));
-    EXPECT_NEAR(o.box_distance(lo, hi), bb, 1e-12);
+    EXPECT_NEAR(o.box_distance(lo, hi, extra), bb, 1e-12);
     const double lo_a[3] = {lo.x(), lo.y(), lo.z()}, hi_a[3] = {hi.x(), hi.y(), hi.z()};
-    EXPECT_NEAR(o.abi().box_distance(o.abi().ctx, lo_a, hi_a), bb, 1e-12);
+    EXPECT_NEAR(abi.box_distance(abi.ctx, lo_a, hi_a), bb, 1e-12);
+    const double p_a[3] = {p.x(), p.y(), p.z()};
+    EXPECT_NEAR(abi.nearest(abi.ctx, p_a, nullptr), best, 1e-12);
     // radius, nearest first
     const double r = s(rng);
     std::vector<std::pair<double, size_t>> in;
@@ -77,7 +83,7 @@ void expect_brute_force(const Obstacles& o, const std::vector<double>& pts, uint
     }
     std::sort(in.begin(), in.end());
     std::vector<size_t> out(8);
-    const size_t total = o.within(p, r, out.data(), out.size());
+    const size_t total = o.within(p, r, out.data(), out.size(), extra);
     EXPECT_EQ(total, in.size());
     for (size_t i = 0; i < std::min(total, out.size()); ++i)
       EXPECT_NEAR((at(pts, out[i]) - p).norm(), in[i].first, 1e-12);
@@ -86,7 +92,7 @@ void expect_brute_force(const Obstacles& o, const std::vector<double>& pts, uint
     for (size_t i = 0; i < n; ++i) all[i] = (at(pts, i) - p).norm();
     std::sort(all.begin(), all.end());
     size_t kn[6];
-    const size_t got = o.k_nearest(p, 6, kn);
+    const size_t got = o.k_nearest(p, 6, kn, extra);
     EXPECT_EQ(got, std::min<size_t>(6, n));
     for (size_t i = 0; i < got; ++i) EXPECT_NEAR((at(pts, kn[i]) - p).norm(), all[i], 1e-12);
   }
@@ -338,5 +344,35 @@ TEST(Obstacles, NearMemoryQueriesEqualBruteForce) {
       EXPECT_EQ(o.near_size() > 0, some_near);
       if (!all.empty() && k % 4 == 0) expect_brute_force(o, all, 300 + k);
     }
+  }
+}
+
+TEST(Obstacles, ExtraPointsAreSearchedByAbiAndNotBySensedAbi) {
+  for (const bool windowed : {true, false}) {
+    Obstacles o;
+    o.set_near_memory(3.0, 0.4);
+    std::vector<double> sensed;
+    for (uint64_t k = 0; k < 12; ++k) {
+      cavern::Scan s = scan_from(scan_k(k).points_world, {0.3 * double(k % 5), 0.5, -0.2});
+      o.update(s, 4, windowed);
+      ASSERT_EQ(o.extra_size(), 0u);  // update() drops them
+      sensed = o.points();
+      const std::vector<double> extra = random_cloud(50 + 10 * k, 900 + k, 12);
+      o.set_extra(extra);
+      SCOPED_TRACE(testing::Message() << "windowed " << windowed << " scan " << k);
+      ASSERT_EQ(o.extra_size(), extra.size() / 3);
+      ASSERT_EQ(o.sensed_size(), sensed.size() / 3);
+      std::vector<double> all = sensed;
+      all.insert(all.end(), extra.begin(), extra.end());
+      ASSERT_EQ(o.points(), all);  // the extra points follow the measured ones
+      if (k % 3 == 0) {
+        expect_brute_force(o, all, 500 + k, true);
+        expect_brute_force(o, sensed, 600 + k, false);
+      }
+    }
+    o.set_extra({});
+    EXPECT_EQ(o.size(), o.sensed_size());
+    o.set_points(random_cloud(30, 7));
+    EXPECT_EQ(o.extra_size(), 0u);
   }
 }

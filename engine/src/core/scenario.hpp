@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/json_io.hpp"
+#include "core/unknown_space.hpp"
 
 namespace cavern {
 
@@ -86,6 +87,9 @@ struct Scenario {
   // stay in the cloud while within this distance of the sensor, one per voxel (0 = off).
   double keep_near_m = 0;
   double keep_near_voxel_m = 0.05;
+  // sensors.obstacles.unknown: {within_m, cell_m, start_free_m}; the faces of unknown space
+  // near the vehicle are obstacles to the filters (core/unknown_space.hpp; within_m 0 = off).
+  UnknownFaces unknown;
   EstimateBound estimate;
   DisturbanceConfig disturbance;
   StopConfig stop;

@@ -31,8 +31,12 @@ class Sensing {
   // At a control tick at time t: if a revolution completed at or before t, casts it, rebuilds
   // the obstacle cloud and returns the scan (valid until the next call); else nullptr.
   virtual const cavern_scan* poll_scan(double t) = 0;
-  // The cloud filters see: fixed between scans; empty before the first scan.
+  // The cloud filters see: fixed between scans; empty before the first scan. It holds the
+  // extra points too (set_extra_obstacles), which sensed_obstacles() leaves out.
   virtual const cavern_obstacles* obstacles() const = 0;
+  virtual const cavern_obstacles* sensed_obstacles() const = 0;
+  // Points that are obstacles to the filters until the next scan (unknown_space.hpp).
+  virtual void set_extra_obstacles(std::vector<double> points) = 0;
   // Ground truth between two physics positions; max_speed bounds the speed over the step.
   virtual void monitor_step(double t, const double* p_prev, const double* p, double max_speed) = 0;
   // Cheap: no distance query.

@@ -23,6 +23,8 @@ class NullSensing final : public Sensing {
   void record_pose(double, const double*, const double*) override {}
   const cavern_scan* poll_scan(double) override { return nullptr; }
   const cavern_obstacles* obstacles() const override { return &obs_; }
+  const cavern_obstacles* sensed_obstacles() const override { return &obs_; }
+  void set_extra_obstacles(std::vector<double>) override {}
   void monitor_step(double, const double*, const double*, double) override {}
   GroundTruth monitor() const override { return {}; }
   double clearance_now() const override { return NAN; }

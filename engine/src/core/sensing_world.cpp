@@ -144,6 +144,12 @@ class WorldSensing final : public Sensing {
   }
 
   const cavern_obstacles* obstacles() const override { return &obstacles_.abi(); }
+  const cavern_obstacles* sensed_obstacles() const override { return &obstacles_.sensed_abi(); }
+  void set_extra_obstacles(std::vector<double> points) override {
+    const double c0 = cpu_now();
+    obstacles_.set_extra(std::move(points));
+    cpu_obstacles_ += cpu_now() - c0;
+  }
 
   void monitor_step(double t, const double* p_prev, const double* p, double max_speed) override {
     const double c0 = cpu_now();

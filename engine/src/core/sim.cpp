@@ -17,6 +17,7 @@
 #include "core/errors.hpp"
 #include "core/random.hpp"
 #include "core/sensing.hpp"
+#include "core/unknown_space.hpp"
 #include "world/obstacles.hpp"
 
 namespace cavern {
@@ -163,6 +164,14 @@ std::unique_ptr<PluginSet> make_plugin_set(const Scenario& sc, const PluginRegis
   for (const auto& f : sc.filters)
     ps->filters.push_back(
         reg.create(CAVERN_KIND_FILTER, f.plugin, f.params, &hc.host, sc.file, f.ptr));
+  if (sc.unknown.within_m > 0) {  // the faces come from the map the planner builds of scans
+    if (!sc.lidar)
+      throw InputError(located(sc.file, "/sensors/obstacles/unknown", "needs a LIDAR (sensors.lidar)"));
+    if (!ps->planner.vtable<cavern_planner_vtable>()->known)
+      throw InputError(located(sc.file, "/sensors/obstacles/unknown",
+                               "needs a planner with a map (known()); planner " +
+                                   sc.planner.plugin + " has none"));
+  }
   return ps;
 }
 
@@ -293,6 +302,10 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   filter_us.reserve(std::min<size_t>(static_cast<size_t>(total_steps / ratio + 1), 1u << 20));
   double cpu_physics = 0, cpu_filters = 0, cpu_planner = 0, cpu_io = 0, cpu_mapping = 0;
   long scans_saved = 0;
+  std::vector<bool> sees_unknown;  // per filter: the faces of unknown space or not
+  for (const auto& f : sc.filters) sees_unknown.push_back(sc.unknown.for_filter(f.plugin));
+  double unknown_faces_sum = 0;  // sensors.obstacles.unknown: faces given to the filters
+  long unknown_scans = 0;
 
   // Coverage: share of ground-truth free voxels whose map cell is known. Known cells never
   // become unknown again, so each evaluation only asks about the voxels not yet known.
@@ -411,11 +424,12 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
         cpu_io += process_cpu_s() - c0;
       }
       const cavern_obstacles* obs = sensing->obstacles();
+      const cavern_obstacles* sensed = sensing->sensed_obstacles();
       const cavern_kinematics khat = kin(xhat);
 
       // planner
       double c0 = process_cpu_s();
-      cavern_planner_input pin{t, khat, scan, obs};
+      cavern_planner_input pin{t, khat, scan, sensed};
       cavern_planner_output pout{};
       if (pvt->plan(planner.self(), &pin, &pout) != 0 || !all_finite(pout.v_des, 4)) {
         fault("planner " + sc.planner.plugin + " at t=" + format_double(t) + ": " +
@@ -427,6 +441,20 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       }
       double c1 = process_cpu_s();
       cpu_planner += c1 - c0;
+      // unknown space near the vehicle, from the map this scan went into, for the filters
+      if (scan && sc.unknown.within_m > 0) {
+        std::vector<double> faces = unknown_faces(
+            sc.unknown, khat.position, start_pos, [&](const double* p, size_t count, uint8_t* out) {
+              if (pvt->known(planner.self(), p, count, out) != 0) {
+                fault("planner " + sc.planner.plugin + ": known failed: " + planner.last_error());
+                std::fill(out, out + count, uint8_t{1});  // nothing unknown rather than all
+              }
+            });
+        cpu_mapping += process_cpu_s() - c1;
+        unknown_faces_sum += static_cast<double>(faces.size() / 3);
+        ++unknown_scans;
+        sensing->set_extra_obstacles(std::move(faces));
+      }
 
       // filter chain: wall and CPU time inside the filters' calls only (not the harness's
       // bookkeeping, nor the trajectory output)
@@ -438,7 +466,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       const bool want_traj = sc.output.traj_every > 0 && tick % sc.output.traj_every == 0;
       for (size_t fi = 0; fi < filters.size(); ++fi) {
         const auto* fvt = filters[fi].vtable<cavern_filter_vtable>();
-        cavern_filter_input fin{t, xhat, static_cast<uint32_t>(n), v_cmd, obs};
+        cavern_filter_input fin{t, xhat, static_cast<uint32_t>(n), v_cmd,
+                                sees_unknown[fi] ? obs : sensed};
         cavern_filter_output fout{};
         std::fill(fout.v_safe, fout.v_safe + 4, kNaN);
         fout.h_T = kNaN;
@@ -498,9 +527,9 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       } else if (!filters.empty()) {
         ++n_interv;  // a chain that reports no lambda but ran: counted as no intervention
       }
-      // ground-truth cloud distance: the true position against what the filters see
-      if (obs && obs->count > 0) {
-        cloud_dist = obs->nearest(obs->ctx, x, nullptr) - info.collision_radius_m;
+      // ground-truth cloud distance: the true position against the sensed cloud
+      if (sensed && sensed->count > 0) {
+        cloud_dist = sensed->nearest(sensed->ctx, x, nullptr) - info.collision_radius_m;
         min_cloud = std::isnan(min_cloud) ? cloud_dist : std::min(min_cloud, cloud_dist);
       }
       // velocity controller on the estimate
@@ -652,6 +681,9 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   s["final_position"] = {x[0], x[1], x[2]};
   s["scans"] = sensing->scans();
   s["scans_saved"] = scans_saved;
+  if (sc.unknown.within_m > 0)
+    s["unknown_faces_mean"] =
+        unknown_scans > 0 ? Json(unknown_faces_sum / static_cast<double>(unknown_scans)) : Json();
   s["monitor_exact_queries"] = ms.enabled ? Json(ms.exact_queries) : Json();
   s["world_triangles"] = sensing->triangles();
   const double cpu_total = process_cpu_s() - cpu_start;
@@ -659,7 +691,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
                 {"lidar", sensing->cpu_lidar_s()},
                 // the obstacle cloud's KD-trees over the kept scans (sensors.obstacles)
                 {"obstacles", sensing->cpu_obstacles_s()},
-                // mapping: the engine's coverage queries (the planner's own map is inside planner)
+                // mapping: the engine's queries of the planner's map, for coverage and for
+                // sensors.obstacles.unknown (the planner's own map updates are inside planner)
                 {"mapping", cpu_mapping},
                 {"planner", cpu_planner},
                 {"filters", cpu_filters},

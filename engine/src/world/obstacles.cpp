@@ -171,19 +171,35 @@ double box_distance2(const KD& tree, const double* P, uint32_t skip, const Eigen
   return best;
 }
 
+// The C views: abi() searches the extra points (Extra), sensed_abi() does not.
+template <bool Extra>
 double c_nearest(void* ctx, const double* p, size_t* index) {
-  return static_cast<const Obstacles*>(ctx)->nearest(Eigen::Vector3d(p[0], p[1], p[2]), index);
+  return static_cast<const Obstacles*>(ctx)->nearest(Eigen::Vector3d(p[0], p[1], p[2]), index,
+                                                     Extra);
 }
+template <bool Extra>
 double c_box(void* ctx, const double* lo, const double* hi) {
   return static_cast<const Obstacles*>(ctx)->box_distance(Eigen::Vector3d(lo[0], lo[1], lo[2]),
-                                                          Eigen::Vector3d(hi[0], hi[1], hi[2]));
+                                                          Eigen::Vector3d(hi[0], hi[1], hi[2]),
+                                                          Extra);
 }
+template <bool Extra>
 size_t c_within(void* ctx, const double* p, double r, size_t* out, size_t max_out) {
   return static_cast<const Obstacles*>(ctx)->within(Eigen::Vector3d(p[0], p[1], p[2]), r, out,
-                                                    max_out);
+                                                    max_out, Extra);
 }
+template <bool Extra>
 size_t c_knn(void* ctx, const double* p, size_t k, size_t* out) {
-  return static_cast<const Obstacles*>(ctx)->k_nearest(Eigen::Vector3d(p[0], p[1], p[2]), k, out);
+  return static_cast<const Obstacles*>(ctx)->k_nearest(Eigen::Vector3d(p[0], p[1], p[2]), k, out,
+                                                       Extra);
+}
+template <bool Extra>
+void wire(cavern_obstacles& abi, void* ctx) {
+  abi.ctx = ctx;
+  abi.nearest = &c_nearest<Extra>;
+  abi.box_distance = &c_box<Extra>;
+  abi.within = &c_within<Extra>;
+  abi.k_nearest = &c_knn<Extra>;
 }
 }  // namespace
 
@@ -218,11 +234,8 @@ Obstacles::Obstacles() : Obstacles(Shape{}) {}
 Obstacles::Obstacles(Shape shape) : shape_(shape) {
   shape_.base = std::max(2, shape_.base);
   shape_.max_tree_scans = std::max(1, shape_.max_tree_scans);
-  abi_.ctx = this;
-  abi_.nearest = &c_nearest;
-  abi_.box_distance = &c_box;
-  abi_.within = &c_within;
-  abi_.k_nearest = &c_knn;
+  wire<true>(abi_, this);
+  wire<false>(sensed_abi_, this);
   publish();
 }
 
@@ -234,6 +247,8 @@ void Obstacles::publish() {
   state_ = ++g_states;
   abi_.count = size();
   abi_.points = data();
+  sensed_abi_.count = sensed_size();
+  sensed_abi_.points = data();
 }
 
 namespace {
@@ -250,14 +265,35 @@ double bbox_gap2(const KD& kd, const Eigen::Vector3d& lo, const Eigen::Vector3d&
 }  // namespace
 
 template <class Set>
-void Obstacles::search(Set& rs, const Eigen::Vector3d& p) const {
-  for (const Part& part : parts_) {
+void Obstacles::search(Set& rs, const Eigen::Vector3d& p, bool extra) const {
+  const Part extra_part{extra_tree_.get(), {0, int64_t(sensed_size())}};
+  const size_t n = parts_.size() + (extra && extra_tree_ ? 1 : 0);
+  for (size_t j = 0; j < n; ++j) {
+    const Part& part = j < parts_.size() ? parts_[j] : extra_part;
     // Skipping a tree no nearer than the current worst keeps every result set's answer: each
     // accepts only points strictly nearer than worstDist().
     if (bbox_gap2(part.tree->kd, p, p) >= rs.worstDist()) continue;
     static_cast<Window&>(rs) = part.window;
     part.tree->kd.findNeighbors(rs, p.data(), nanoflann::SearchParams());
   }
+}
+
+void Obstacles::drop_extra() {
+  buf_.resize(buf_.size() - 3 * extra_count_);
+  extra_count_ = 0;
+  extra_tree_.reset();
+}
+
+void Obstacles::set_extra(std::vector<double> points) {
+  drop_extra();
+  points.resize(points.size() / 3 * 3);
+  buf_.insert(buf_.end(), points.begin(), points.end());
+  extra_count_ = points.size() / 3;
+  if (extra_count_ > 0) {
+    extra_tree_ = std::make_unique<Tree>(std::move(points), Tree::kScanLeaf);
+    points_indexed_ += extra_count_;
+  }
+  publish();
 }
 
 void Obstacles::find_parts() {
@@ -378,6 +414,7 @@ std::vector<double> thin_near(const std::vector<double>& cand, const Eigen::Vect
 
 void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
   const size_t keep = size_t(std::max(1, keep_scans));
+  drop_extra();
   if (scan_id_.empty()) buf_.clear(), begin_ = 0, forest_.clear();  // after set_points()
   // The near memory leaves the end of the buffer while the window moves.
   std::vector<double> near(buf_.end() - long(3 * near_count_), buf_.end());
@@ -433,6 +470,7 @@ void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
 }
 
 void Obstacles::set_points(std::vector<double> points) {
+  drop_extra();
   near_count_ = 0;
   near_tree_.reset();
   scan_points_.clear();
@@ -447,9 +485,9 @@ void Obstacles::set_points(std::vector<double> points) {
 
 void Obstacles::clear() { set_points({}); }
 
-double Obstacles::nearest(const Eigen::Vector3d& p, size_t* idx) const {
+double Obstacles::nearest(const Eigen::Vector3d& p, size_t* idx, bool extra) const {
   NearestSet rs;
-  if (t_last.state == state_ && t_last.idx < size()) {
+  if (t_last.state == state_ && t_last.idx < (extra ? size() : sensed_size())) {
     const double* q = data() + 3 * t_last.idx;
     double d2 = 0;
     for (int a = 0; a < 3; ++a) {
@@ -459,26 +497,27 @@ double Obstacles::nearest(const Eigen::Vector3d& p, size_t* idx) const {
     rs.best = d2;
     rs.idx = t_last.idx;
   }
-  search(rs, p);
+  search(rs, p, extra);
   if (std::isfinite(rs.best)) t_last = {state_, rs.idx};
   if (idx) *idx = rs.idx;
   return std::sqrt(rs.best);
 }
 
-size_t Obstacles::k_nearest(const Eigen::Vector3d& p, size_t k, size_t* out) const {
-  k = std::min(k, size());
+size_t Obstacles::k_nearest(const Eigen::Vector3d& p, size_t k, size_t* out, bool extra) const {
+  k = std::min(k, extra ? size() : sensed_size());
   if (k == 0) return 0;
   KnnSet rs(k);
-  search(rs, p);
+  search(rs, p, extra);
   for (size_t i = 0; i < rs.count; ++i) out[i] = rs.items[i].second;
   return rs.count;
 }
 
-size_t Obstacles::within(const Eigen::Vector3d& p, double r, size_t* out, size_t max_out) const {
+size_t Obstacles::within(const Eigen::Vector3d& p, double r, size_t* out, size_t max_out,
+                         bool extra) const {
   if (!(r >= 0)) return 0;
   RadiusSet rs;
   rs.r2 = r * r;
-  search(rs, p);
+  search(rs, p, extra);
   std::sort(rs.items.begin(), rs.items.end());  // nearest first, ties by index
   const size_t n = rs.items.size();
   for (size_t i = 0; i < n && i < max_out; ++i) out[i] = rs.items[i].second;
@@ -491,12 +530,15 @@ std::vector<size_t> Obstacles::within(const Eigen::Vector3d& p, double r) const 
   return out;
 }
 
-double Obstacles::box_distance(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const {
+double Obstacles::box_distance(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                               bool extra) const {
   double best = kInf;
-  for (size_t j = 0; j < parts_.size() && best > 0; ++j) {
-    const Tree& t = *parts_[j].tree;
+  const size_t n = parts_.size() + (extra && extra_tree_ ? 1 : 0);
+  for (size_t j = 0; j < n && best > 0; ++j) {
+    const Tree& t = j < parts_.size() ? *parts_[j].tree : *extra_tree_;
+    const uint32_t skip = j < parts_.size() ? parts_[j].window.skip : 0;
     if (bbox_gap2(t.kd, lo, hi) >= best) continue;
-    best = box_distance2(t.kd, t.pts.data(), parts_[j].window.skip, lo, hi, best);
+    best = box_distance2(t.kd, t.pts.data(), skip, lo, hi, best);
   }
   return std::sqrt(best);
 }

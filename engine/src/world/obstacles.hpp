@@ -27,6 +27,12 @@
 // newest scan's sensor origin, one per voxel of the given size (the first kept, an actual
 // measured point). They follow the window in points() and are searched as one more tree,
 // rebuilt at every update (it holds at most the voxels of a ball of radius R).
+//
+// Extra points (set_extra, e.g. the faces where unknown space begins): not measured, they
+// follow the near memory in points() and are searched as one more tree by abi() and by the
+// queries with extra = true; sensed_abi() and the queries with extra = false see only the
+// measured points (its count excludes them; they are last, so its indices are the same).
+// update() and set_points() drop them.
 #ifndef CAVERN_WORLD_OBSTACLES_HPP
 #define CAVERN_WORLD_OBSTACLES_HPP
 
@@ -66,6 +72,11 @@ class Obstacles {
   // Replaces the cloud by these world points (3 per point); forgets earlier scans.
   void set_points(std::vector<double> points);
   void clear();
+  // Replaces the extra points (3 per point; see the file comment) until the next update().
+  void set_extra(std::vector<double> points);
+  size_t extra_size() const { return extra_count_; }
+  // Measured points: the window and the near memory.
+  size_t sensed_size() const { return size() - extra_count_; }
 
   size_t size() const { return (buf_.size() - begin_) / 3; }
   bool empty() const { return size() == 0; }
@@ -78,17 +89,20 @@ class Obstacles {
     return {p[0], p[1], p[2]};
   }
 
+  // The queries search the extra points too unless extra = false.
   // Distance from p to the nearest point (+inf if empty); its index into *idx if non-null.
-  double nearest(const Eigen::Vector3d& p, size_t* idx = nullptr) const;
+  double nearest(const Eigen::Vector3d& p, size_t* idx = nullptr, bool extra = true) const;
   // Exact Euclidean distance from the box [lo, hi] to the nearest point (0 if one is inside;
   // +inf if empty). KD-tree descent pruned by the box-to-cell distance.
-  double box_distance(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const;
+  double box_distance(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                      bool extra = true) const;
   // Writes up to max_out indices of points within r of p, nearest first; returns how many
   // points are within r in all.
-  size_t within(const Eigen::Vector3d& p, double r, size_t* out, size_t max_out) const;
+  size_t within(const Eigen::Vector3d& p, double r, size_t* out, size_t max_out,
+                bool extra = true) const;
   std::vector<size_t> within(const Eigen::Vector3d& p, double r) const;
   // The k nearest points' indices, nearest first; returns how many were written (min(k, size)).
-  size_t k_nearest(const Eigen::Vector3d& p, size_t k, size_t* out) const;
+  size_t k_nearest(const Eigen::Vector3d& p, size_t k, size_t* out, bool extra = true) const;
 
   // Points put into a tree build so far (the rebuild work; a window of K scans rebuilt whole
   // at every scan would be K scans' worth per scan).
@@ -98,6 +112,8 @@ class Obstacles {
 
   // The C view; valid while this object lives; its contents change on update().
   const cavern_obstacles& abi() const { return abi_; }
+  // The same without the extra points.
+  const cavern_obstacles& sensed_abi() const { return sensed_abi_; }
 
  private:
   struct Tree;
@@ -105,7 +121,9 @@ class Obstacles {
   struct Part;  // a tree, the prefix of its points to skip, and its offset into points()
   // Runs a nanoflann search with result set rs over every part (defined in the .cpp).
   template <class Set>
-  void search(Set& rs, const Eigen::Vector3d& p) const;
+  void search(Set& rs, const Eigen::Vector3d& p, bool extra) const;
+  // Takes the extra points off the end of the buffer.
+  void drop_extra();
   void add_scan_tree(size_t scan);  // the window's scan-th scan, then merges
   // One tree over the whole window (windowed = false, set_points()), replacing the forest.
   void index_whole_window(uint64_t first, uint64_t last, std::vector<size_t> scan_points);
@@ -129,7 +147,9 @@ class Obstacles {
   size_t near_count_ = 0;              // the last near_count_ points of buf_
   Eigen::Vector3d near_origin_ = Eigen::Vector3d::Zero();  // the newest sensor origin
   std::unique_ptr<Tree> near_tree_;    // over them (windowed; else in the whole tree)
-  cavern_obstacles abi_{};
+  size_t extra_count_ = 0;             // the last extra_count_ points of buf_
+  std::unique_ptr<Tree> extra_tree_;   // over them
+  cavern_obstacles abi_{}, sensed_abi_{};
 };
 
 }  // namespace cavern

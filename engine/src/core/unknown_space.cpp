@@ -1,0 +1,65 @@
+#include "core/unknown_space.hpp"
+
+#include <cmath>
+
+namespace cavern {
+
+std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre,
+                                  const double* start, const KnownFn& known) {
+  std::vector<double> out;
+  if (!(p.within_m > 0) || !(p.cell_m > 0)) return out;
+  const double c = p.cell_m, r2 = p.within_m * p.within_m;
+  long lo[3], dim[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = static_cast<long>(std::floor((centre[a] - p.within_m) / c));
+    dim[a] = static_cast<long>(std::floor((centre[a] + p.within_m) / c)) - lo[a] + 1;
+  }
+  auto centre_of = [&](long i, int a) { return (static_cast<double>(lo[a] + i) + 0.5) * c; };
+  // The ball's cells, queried in one call; state: -1 outside the ball, 0 unknown, 1 known.
+  const size_t total = static_cast<size_t>(dim[0] * dim[1] * dim[2]);
+  std::vector<int8_t> state(total, -1);
+  std::vector<double> pts;
+  std::vector<size_t> where;
+  for (long i = 0; i < dim[0]; ++i)
+    for (long j = 0; j < dim[1]; ++j)
+      for (long k = 0; k < dim[2]; ++k) {
+        const double q[3] = {centre_of(i, 0), centre_of(j, 1), centre_of(k, 2)};
+        double d2 = 0;
+        for (int a = 0; a < 3; ++a) d2 += (q[a] - centre[a]) * (q[a] - centre[a]);
+        if (d2 > r2) continue;
+        pts.insert(pts.end(), q, q + 3);
+        where.push_back(static_cast<size_t>((i * dim[1] + j) * dim[2] + k));
+      }
+  std::vector<uint8_t> flags(where.size(), 0);
+  if (!where.empty()) known(pts.data(), where.size(), flags.data());
+  for (size_t w = 0; w < where.size(); ++w) state[where[w]] = flags[w] ? 1 : 0;
+
+  const double free2 = p.start_free_m * p.start_free_m;
+  static constexpr int kFace[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0},
+                                      {0, 1, 0},  {0, 0, -1}, {0, 0, 1}};
+  for (size_t w = 0; w < where.size(); ++w) {
+    if (state[where[w]] != 0) continue;
+    const long idx = static_cast<long>(where[w]);
+    const long cell[3] = {idx / (dim[1] * dim[2]), (idx / dim[2]) % dim[1], idx % dim[2]};
+    for (const auto& f : kFace) {
+      long nb[3];
+      bool inside = true;
+      for (int a = 0; a < 3; ++a) {
+        nb[a] = cell[a] + f[a];
+        inside = inside && nb[a] >= 0 && nb[a] < dim[a];
+      }
+      if (!inside || state[static_cast<size_t>((nb[0] * dim[1] + nb[1]) * dim[2] + nb[2])] != 1)
+        continue;
+      double q[3], d2 = 0;
+      for (int a = 0; a < 3; ++a) {
+        q[a] = pts[3 * w + static_cast<size_t>(a)] + 0.5 * c * f[a];
+        d2 += (q[a] - start[a]) * (q[a] - start[a]);
+      }
+      if (d2 < free2) continue;
+      out.insert(out.end(), q, q + 3);
+    }
+  }
+  return out;
+}
+
+}  // namespace cavern

@@ -1,0 +1,48 @@
+// Unknown space as an obstacle: the faces where a map stops knowing space, near the vehicle.
+//
+// A LIDAR's fan leaves space unseen (a VLP-16 sees +/-15 degrees; occluded corners), and a
+// filter that measures safety against the sensed cloud alone treats all of it as free: at
+// 5 m/s a wall can enter the cloud while the vehicle is already stopping towards it (session
+// 14). With sensors.obstacles.unknown, the run loop asks the planner's map (known()) about
+// the cells of a ball around the vehicle after each scan, and gives the filters the centre of
+// every face between an unknown cell and a known one, as extra obstacle points
+// (Obstacles::set_extra): a trajectory the filter accepts then stays clear of space nobody
+// has seen. Faces near the start position are left out (the vehicle starts in a volume
+// assumed free: it sits there). Metrics and the planner keep the sensed cloud alone.
+#ifndef CAVERN_CORE_UNKNOWN_SPACE_HPP
+#define CAVERN_CORE_UNKNOWN_SPACE_HPP
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace cavern {
+
+struct UnknownFaces {
+  double within_m = 0;       // ball radius around the vehicle (0 = off)
+  double cell_m = 0.2;       // the map's leaf size; cells are [k cell, (k + 1) cell)
+  double start_free_m = 1.0; // faces this close to the start position are left out
+  // Plugin names of the filters that see the faces (empty: every filter); the others, the
+  // planner and the metrics see the sensed cloud alone.
+  std::vector<std::string> filters;
+  bool for_filter(const std::string& plugin) const {
+    if (filters.empty()) return true;
+    for (const auto& f : filters)
+      if (f == plugin) return true;
+    return false;
+  }
+};
+
+// known(points, n, flags): flags[i] = 1 if the map knows points[3i..3i+2]'s cell.
+using KnownFn = std::function<void(const double*, size_t, uint8_t*)>;
+
+// Centres of the faces between unknown and known cells, both with centres within within_m of
+// centre, ordered by cell then face (deterministic); 3 numbers per face.
+std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre,
+                                  const double* start, const KnownFn& known);
+
+}  // namespace cavern
+
+#endif  // CAVERN_CORE_UNKNOWN_SPACE_HPP
