@@ -270,6 +270,36 @@ TEST(Run, BarrierNegativeShareCountsTheTicksBelowZero) {
                    static_cast<double>(negative) / static_cast<double>(finite));
 }
 
+// sensors.obstacles.unknown: the faces reach the filters that are named, and nothing else
+// (the planner and the metrics keep the sensed cloud).
+TEST(Run, UnknownFacesReachTheNamedFiltersAndNotTheMetrics) {
+  TempDir dir;
+  const std::string sc = source_path("scenarios/small_cave_explore.json");
+  const std::string common = " --set /duration_s=1.5 --quiet";
+  const std::string chain =
+      R"( --set '/filters=[{"plugin":"passthrough","params":{}},{"plugin":"backup","params":{"robust":false}}]')";
+  auto run = [&](const std::string& out, const std::string& faces) {
+    ASSERT_EQ(run_cavern("run '" + sc + "' --out '" + (dir / out) + "'" + common + chain +
+                         (faces.empty() ? "" : " --set '/sensors/obstacles/unknown=" + faces + "'"))
+                  .code,
+              0);
+  };
+  run("sensed", "");
+  run("all", R"({"within_m":4})");
+  run("passthrough_only", R"({"within_m":4,"filters":["passthrough"]})");
+  const std::string sensed = read_text(dir / "sensed/timeseries.csv");
+  // The backup filter that does not see them behaves as without them, whatever the others see.
+  EXPECT_EQ(read_text(dir / "passthrough_only/timeseries.csv"), sensed);
+  // The one that sees them reports other barriers.
+  auto a = read_csv(dir / "sensed/timeseries.csv"), b = read_csv(dir / "all/timeseries.csv");
+  ASSERT_EQ(a["h_T"].size(), b["h_T"].size());
+  EXPECT_NE(a["h_T"], b["h_T"]);
+  Json with = read_json(dir / "all/summary.json");
+  EXPECT_GT(with["unknown_faces_mean"].get<double>(), 100.0);
+  EXPECT_FALSE(read_json(dir / "sensed/summary.json").contains("unknown_faces_mean"));
+  EXPECT_EQ(read_json(dir / "all/scenario.json")["sensors"]["obstacles"]["unknown"]["within_m"], 4);
+}
+
 TEST(Run, AnotherSeedChangesTheDisturbance) {
   TempDir dir;
   Json sc = point_mass_scenario();
