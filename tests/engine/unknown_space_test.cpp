@@ -94,6 +94,8 @@ TEST(UnknownFaces, NoneWhenOffOrAllKnown) {
   p.within_m = 3;
   const KnownFn all = [](const double*, size_t n, uint8_t* out) { std::fill(out, out + n, 1); };
   EXPECT_TRUE(unknown_faces(p, c, s, all).empty());
+  const double nan_centre[3] = {1, NAN, 1};
+  EXPECT_TRUE(unknown_faces(p, nan_centre, s, kBox).empty());
 }
 
 }  // namespace

@@ -8,6 +8,8 @@ std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre,
                                   const double* start, const KnownFn& known) {
   std::vector<double> out;
   if (!(p.within_m > 0) || !(p.cell_m > 0)) return out;
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(centre[a])) return out;  // no estimate, no ball
   const double c = p.cell_m, r2 = p.within_m * p.within_m;
   long lo[3], dim[3];
   for (int a = 0; a < 3; ++a) {

@@ -39,7 +39,8 @@ struct UnknownFaces {
 using KnownFn = std::function<void(const double*, size_t, uint8_t*)>;
 
 // Centres of the faces between unknown and known cells, both with centres within within_m of
-// centre, ordered by cell then face (deterministic); 3 numbers per face.
+// centre, ordered by cell then face (deterministic); 3 numbers per face. None when centre is
+// not finite.
 std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre,
                                   const double* start, const KnownFn& known);
 
