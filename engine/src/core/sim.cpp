@@ -316,14 +316,17 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   const size_t free_total = free_c.size() / 3;
   double coverage = has_coverage ? 0.0 : kNaN, explored_t = kNaN;
   const long coverage_every = std::max(1L, std::lround(1.0 / dt));  // once per simulated second
+  // The planner's map: 1 per point whose cell it knows; false (a fault) when the call fails.
+  auto map_known = [&](const double* p, size_t count, uint8_t* out) {
+    if (pvt->known(planner.self(), p, count, out) == 0) return true;
+    fault("planner " + sc.planner.plugin + ": known failed: " + planner.last_error());
+    return false;
+  };
   auto update_coverage = [&](double now) {
     const size_t n_unknown = unknown_pts.size() / 3;
     if (n_unknown == 0) return;
     known_flags.assign(n_unknown, 0);
-    if (pvt->known(planner.self(), unknown_pts.data(), n_unknown, known_flags.data()) != 0) {
-      fault("planner " + sc.planner.plugin + ": known failed: " + planner.last_error());
-      return;
-    }
+    if (!map_known(unknown_pts.data(), n_unknown, known_flags.data())) return;
     size_t w = 0;
     for (size_t i = 0; i < n_unknown; ++i)
       if (!known_flags[i]) {
@@ -445,10 +448,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       if (scan && sc.unknown.within_m > 0) {
         std::vector<double> faces = unknown_faces(
             sc.unknown, khat.position, start_pos, [&](const double* p, size_t count, uint8_t* out) {
-              if (pvt->known(planner.self(), p, count, out) != 0) {
-                fault("planner " + sc.planner.plugin + ": known failed: " + planner.last_error());
+              if (!map_known(p, count, out))
                 std::fill(out, out + count, uint8_t{1});  // nothing unknown rather than all
-              }
             });
         cpu_mapping += process_cpu_s() - c1;
         unknown_faces_sum += static_cast<double>(faces.size() / 3);
