@@ -119,6 +119,21 @@ TEST(PluginLoader, AcceptsAnOlderBackupVtableWithoutVelocityNear) {
   EXPECT_EQ(v[1], 0.0);
 }
 
+// A planner built before cell_state was appended: accepted, with cell_state absent.
+TEST(PluginLoader, AcceptsAnOlderPlannerVtableWithoutCellState) {
+  std::string why;
+  auto lib = open_plugin(fixture("old_planner"), &why);
+  ASSERT_TRUE(lib.has_value()) << why;
+  EXPECT_EQ(lib->kind(), CAVERN_KIND_PLANNER);
+  PluginRegistry reg({CAVERN_FIXTURE_DIR});
+  PluginInstance inst =
+      reg.create(CAVERN_KIND_PLANNER, "old_planner", Json::object(), nullptr, "s.json", "/planner");
+  const auto* vt = inst.vtable<cavern_planner_vtable>();
+  EXPECT_EQ(vt->vtable_size, CAVERN_PLANNER_VTABLE_SIZE_1_0);
+  EXPECT_FALSE(CAVERN_VTABLE_HAS(vt, cavern_planner_vtable, cell_state));
+  ASSERT_NE(vt->known, nullptr);
+}
+
 // A vehicle of ABI 1.1: dynamics_interval_component but not scalar_component_step.
 TEST(PluginLoader, AcceptsTheVehicleVtableOf1_1WithTheComponentHookOnly) {
   PluginInstance inst = load_fixture_vehicle("vehicle_1_1");

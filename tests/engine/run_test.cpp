@@ -287,6 +287,7 @@ TEST(Run, UnknownFacesReachTheNamedFiltersAndNotTheMetrics) {
   run("sensed", "");
   run("all", R"({"within_m":4})");
   run("passthrough_only", R"({"within_m":4,"filters":["passthrough"]})");
+  run("occupied", R"({"within_m":4,"occupied":true})");
   const std::string sensed = read_text(dir / "sensed/timeseries.csv");
   // The backup filter that does not see them behaves as without them, whatever the others see.
   EXPECT_EQ(read_text(dir / "passthrough_only/timeseries.csv"), sensed);
@@ -298,6 +299,17 @@ TEST(Run, UnknownFacesReachTheNamedFiltersAndNotTheMetrics) {
   EXPECT_GT(with["unknown_faces_mean"].get<double>(), 100.0);
   EXPECT_FALSE(read_json(dir / "sensed/summary.json").contains("unknown_faces_mean"));
   EXPECT_EQ(read_json(dir / "all/scenario.json")["sensors"]["obstacles"]["unknown"]["within_m"], 4);
+  EXPECT_FALSE(
+      read_json(dir / "all/scenario.json")["sensors"]["obstacles"]["unknown"].contains("occupied"));
+  // With the map's occupied cells too: more faces, other barriers, the same metrics' cloud.
+  Json occ = read_json(dir / "occupied/summary.json");
+  EXPECT_GT(occ["unknown_faces_mean"].get<double>(), with["unknown_faces_mean"].get<double>());
+  auto c = read_csv(dir / "occupied/timeseries.csv");
+  ASSERT_EQ(c["h_T"].size(), b["h_T"].size());
+  EXPECT_NE(c["h_T"], b["h_T"]);
+  EXPECT_EQ(
+      read_json(dir / "occupied/scenario.json")["sensors"]["obstacles"]["unknown"]["occupied"],
+      true);
 }
 
 TEST(Run, AnotherSeedChangesTheDisturbance) {

@@ -49,6 +49,15 @@ std::string unknown_case() {
   return j.dump();
 }
 
+// The occupied faces with a planner whose map only says known (the ABI 1.0 fixture).
+std::string occupied_case() {
+  Json j = Json::parse(unknown_case());
+  j["plugin_path"] = {CAVERN_FIXTURE_DIR};
+  j["planner"] = {{"plugin", "old_planner"}, {"params", Json::object()}};
+  j["sensors"]["obstacles"]["unknown"]["occupied"] = true;
+  return j.dump();
+}
+
 std::vector<BadCase> cases() {
   std::string deep(100000, '[');
   return {
@@ -87,6 +96,12 @@ std::vector<BadCase> cases() {
        with("/sensors", Json{{"obstacles", {{"unknown", {{"filters", {"backup"}}}}}}}), "",
        "/sensors/obstacles/unknown/filters/0: expected the plugin name of one of the scenario's "
        "filters"},
+      {"unknown_occupied_type",
+       with("/sensors", Json{{"obstacles", {{"unknown", {{"occupied", 1}}}}}}), "",
+       "/sensors/obstacles/unknown/occupied: expected true or false"},
+      {"unknown_occupied_without_cell_state", occupied_case(), "",
+       "/sensors/obstacles/unknown/occupied: needs a planner whose map tells free from occupied "
+       "(cell_state()); planner old_planner has none"},
       {"unknown_cell", with("/sensors", Json{{"obstacles", {{"unknown", {{"cell_m", 0}}}}}}), "",
        "/sensors/obstacles/unknown/cell_m: expected a number of metres in [0.05, 1]"},
       {"set_override", base_scenario().dump(), "--set /duration_s=-5",
@@ -121,6 +136,16 @@ INSTANTIATE_TEST_SUITE_P(Table, BadScenario, ::testing::ValuesIn(cases()),
 TEST(Scenario, ValidFileValidates) {
   TempDir dir;
   write_text(dir / "ok.json", base_scenario().dump());
+  CliResult r = run_cavern("validate '" + (dir / "ok.json") + "'");
+  EXPECT_EQ(r.code, 0) << r.err;
+}
+
+// The same planner and faces without the occupied option: its known() is all they need.
+TEST(Scenario, UnknownFacesWorkWithAnOlderPlannerThatHasAMap) {
+  TempDir dir;
+  Json j = Json::parse(occupied_case());
+  j["sensors"]["obstacles"]["unknown"].erase("occupied");
+  write_text(dir / "ok.json", j.dump());
   CliResult r = run_cavern("validate '" + (dir / "ok.json") + "'");
   EXPECT_EQ(r.code, 0) << r.err;
 }

@@ -12,8 +12,9 @@
  * present with vtable_size equal to the host's sizeof of that vtable, or, for a vtable that
  * has grown by optional members appended at its end, to one of its earlier sizes (the
  * vehicle vtable: CAVERN_VEHICLE_VTABLE_SIZE_1_0 and _1_1; the backup vtable:
- * CAVERN_BACKUP_VTABLE_SIZE_1_0). A member beyond the plugin's vtable_size is absent: read
- * appended members only through CAVERN_VTABLE_HAS (the SDK's VehicleRef and BackupRef do).
+ * CAVERN_BACKUP_VTABLE_SIZE_1_0; the planner vtable: CAVERN_PLANNER_VTABLE_SIZE_1_0). A member
+ * beyond the plugin's vtable_size is absent: read appended members only through
+ * CAVERN_VTABLE_HAS (the SDK's VehicleRef and BackupRef do).
  *
  * Conventions for every function pointer below:
  *  - return 0 on success, non-zero on failure; after a failure the host calls
@@ -292,7 +293,16 @@ typedef struct cavern_planner_vtable {
   /* Optional: a JSON object of diagnostics (path, carrot, frontiers), valid until next call. */
   const char* (*diagnostics)(void* self);
   const char* (*last_error)(void* self);
+  /* Appended (optional): each point's map cell as CAVERN_CELL_UNKNOWN, CAVERN_CELL_FREE or
+   * CAVERN_CELL_OCCUPIED, for sensors.obstacles.unknown.occupied (the map's walls near the
+   * vehicle as obstacles to the filters). */
+  int (*cell_state)(void* self, const double* points, size_t count, uint8_t* out);
 } cavern_planner_vtable;
+
+enum { CAVERN_CELL_UNKNOWN = 0, CAVERN_CELL_FREE = 1, CAVERN_CELL_OCCUPIED = 2 };
+
+/* The planner vtable's size before cell_state was appended, which the host accepts too. */
+#define CAVERN_PLANNER_VTABLE_SIZE_1_0 offsetof(cavern_planner_vtable, cell_state)
 
 /* ---------------------------------------------------------------- descriptor */
 

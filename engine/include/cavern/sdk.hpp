@@ -40,6 +40,8 @@
 //   filter:  void filter(const cavern_filter_input& in, cavern_filter_output& out);
 //   planner: void plan(const cavern_planner_input& in, cavern_planner_output& out);
 //            optional: void known(const double* pts, size_t n, uint8_t* out);
+//                      void cell_state(const double* pts, size_t n, uint8_t* out);
+//                      (CAVERN_CELL_UNKNOWN, _FREE or _OCCUPIED per point)
 //                      void save_map(const std::string& path);
 //                      std::string diagnostics();
 //
@@ -420,12 +422,16 @@ struct Vtable<CAVERN_KIND_PLANNER, C> {
     using KnownFn = int (*)(void*, const double*, size_t, uint8_t*);
     using SaveFn = int (*)(void*, const char*);
     using DiagFn = const char* (*)(void*);
-    KnownFn known = nullptr;
+    KnownFn known = nullptr, cell_state = nullptr;
     SaveFn save = nullptr;
     DiagFn diag = nullptr;
     if constexpr (requires(C & c, const double* p, size_t n, uint8_t* o) { c.known(p, n, o); })
       known = [](void* s, const double* p, size_t n, uint8_t* o) {
         return guarded<C>(s, [&](C& c) { c.known(p, n, o); });
+      };
+    if constexpr (requires(C & c, const double* p, size_t n, uint8_t* o) { c.cell_state(p, n, o); })
+      cell_state = [](void* s, const double* p, size_t n, uint8_t* o) {
+        return guarded<C>(s, [&](C& c) { c.cell_state(p, n, o); });
       };
     if constexpr (requires(C & c, const std::string& p) { c.save_map(p); })
       save = [](void* s, const char* path) {
@@ -450,7 +456,8 @@ struct Vtable<CAVERN_KIND_PLANNER, C> {
         known,
         save,
         diag,
-        &last_error<C>};
+        &last_error<C>,
+        cell_state};
     return &vt;
   }
 };

@@ -35,8 +35,9 @@ std::optional<uint32_t> kind_from_name(const std::string& name) {
 namespace {
 
 // The size each kind's vtable must have, and whether its required hooks are present.
-// The vehicle and backup vtables grew by appended optional members: their earlier sizes are
-// accepted too, and the members beyond a plugin's vtable_size are absent (readers use CAVERN_VTABLE_HAS).
+// The vehicle, backup and planner vtables grew by appended optional members: their earlier
+// sizes are accepted too, and the members beyond a plugin's vtable_size are absent (readers
+// use CAVERN_VTABLE_HAS).
 bool check_vtable(const cavern_descriptor* d, std::string* why) {
   if (!d->vtable) {
     *why = "descriptor has no vtable";
@@ -76,6 +77,9 @@ bool check_vtable(const cavern_descriptor* d, std::string* why) {
     }
     case CAVERN_KIND_PLANNER: {
       want = sizeof(cavern_planner_vtable);
+      older = " or " + std::to_string(CAVERN_PLANNER_VTABLE_SIZE_1_0);
+      if (got == CAVERN_PLANNER_VTABLE_SIZE_1_0) want = got;
+      // Only members below CAVERN_PLANNER_VTABLE_SIZE_1_0 are read here.
       auto* v = static_cast<const cavern_planner_vtable*>(d->vtable);
       hooks = got == want && v->plan && v->last_error;
       break;

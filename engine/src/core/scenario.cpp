@@ -226,7 +226,8 @@ class Parser {
     if (const Json* s = child(d, "sensors")) {
       only_keys(*s, "/sensors", {"lidar", "obstacles"});
       if (const Json* o = child(*s, "obstacles")) {
-        only_keys(*o, "/sensors/obstacles", {"keep_scans", "index", "keep_near_m", "keep_near_voxel_m", "unknown"});
+        only_keys(*o, "/sensors/obstacles",
+                  {"keep_scans", "index", "keep_near_m", "keep_near_voxel_m", "unknown"});
         if (const Json* k = child(*o, "keep_scans")) {
           if (!k->is_number_integer() || k->get<long long>() < 1 || k->get<long long>() > 100)
             fail("/sensors/obstacles/keep_scans", "expected an integer in [1, 100]");
@@ -239,15 +240,16 @@ class Parser {
         }
         if (const Json* vox = child(*o, "keep_near_voxel_m")) {
           if (!vox->is_number() || !(vox->get<double>() >= 0.005 && vox->get<double>() <= 1))
-            fail("/sensors/obstacles/keep_near_voxel_m", "expected a number of metres in [0.005, 1]");
+            fail("/sensors/obstacles/keep_near_voxel_m",
+                 "expected a number of metres in [0.005, 1]");
           sc.keep_near_voxel_m = vox->get<double>();
         }
         if (const Json* u = child(*o, "unknown")) {
           const std::string at = "/sensors/obstacles/unknown";
-          if (!u->is_object()) fail(at, "expected an object {within_m, cell_m, start_free_m}");
-          only_keys(*u, at, {"within_m", "cell_m", "start_free_m", "filters"});
-          auto metres = [&](const char* key, double lo, double hi, const char* range,
-                            double& out) {
+          if (!u->is_object())
+            fail(at, "expected an object {within_m, cell_m, start_free_m, filters, occupied}");
+          only_keys(*u, at, {"within_m", "cell_m", "start_free_m", "filters", "occupied"});
+          auto metres = [&](const char* key, double lo, double hi, const char* range, double& out) {
             if (const Json* m = child(*u, key)) {
               if (!m->is_number() || !(m->get<double>() >= lo && m->get<double>() <= hi))
                 fail(at + "/" + key, std::string("expected a number of metres in ") + range);
@@ -258,8 +260,13 @@ class Parser {
           metres("within_m", 0, 20, "[0, 20]", sc.unknown.within_m);
           metres("cell_m", 0.05, 1, "[0.05, 1]", sc.unknown.cell_m);
           metres("start_free_m", 0, 20, "[0, 20]", sc.unknown.start_free_m);
+          if (const Json* occ = child(*u, "occupied")) {
+            if (!occ->is_boolean()) fail(at + "/occupied", "expected true or false");
+            sc.unknown.occupied = occ->get<bool>();
+          }
           if (const Json* names = child(*u, "filters")) {
-            if (!names->is_array()) fail(at + "/filters", "expected an array of filter plugin names");
+            if (!names->is_array())
+              fail(at + "/filters", "expected an array of filter plugin names");
             for (size_t i = 0; i < names->size(); ++i) {
               const Json& nm = (*names)[i];
               bool found = false;
@@ -392,11 +399,14 @@ Json Scenario::resolved() const {
       j["sensors"]["obstacles"]["keep_near_m"] = keep_near_m;
       j["sensors"]["obstacles"]["keep_near_voxel_m"] = keep_near_voxel_m;
     }
-    if (unknown.within_m > 0)  // likewise
-      j["sensors"]["obstacles"]["unknown"] = {{"within_m", unknown.within_m},
-                                              {"cell_m", unknown.cell_m},
-                                              {"start_free_m", unknown.start_free_m},
-                                              {"filters", unknown.filters}};
+    if (unknown.within_m > 0) {  // likewise
+      Json& u = j["sensors"]["obstacles"]["unknown"];
+      u = {{"within_m", unknown.within_m},
+           {"cell_m", unknown.cell_m},
+           {"start_free_m", unknown.start_free_m},
+           {"filters", unknown.filters}};
+      if (unknown.occupied) u["occupied"] = true;  // likewise
+    }
   }
   j["uncertainty"] = {{"estimate_bound", estimate_table().to_json(estimate)},
                       {"disturbance", disturbance_table().to_json(disturbance)}};

@@ -166,10 +166,17 @@ std::unique_ptr<PluginSet> make_plugin_set(const Scenario& sc, const PluginRegis
         reg.create(CAVERN_KIND_FILTER, f.plugin, f.params, &hc.host, sc.file, f.ptr));
   if (sc.unknown.within_m > 0) {  // the faces come from the map the planner builds of scans
     if (!sc.lidar)
-      throw InputError(located(sc.file, "/sensors/obstacles/unknown", "needs a LIDAR (sensors.lidar)"));
+      throw InputError(
+          located(sc.file, "/sensors/obstacles/unknown", "needs a LIDAR (sensors.lidar)"));
     if (!ps->planner.vtable<cavern_planner_vtable>()->known)
-      throw InputError(located(sc.file, "/sensors/obstacles/unknown",
-                               "needs a planner with a map (known()); planner " +
+      throw InputError(located(
+          sc.file, "/sensors/obstacles/unknown",
+          "needs a planner with a map (known()); planner " + sc.planner.plugin + " has none"));
+    const auto* pvt = ps->planner.vtable<cavern_planner_vtable>();
+    if (sc.unknown.occupied && !CAVERN_VTABLE_HAS(pvt, cavern_planner_vtable, cell_state))
+      throw InputError(located(sc.file, "/sensors/obstacles/unknown/occupied",
+                               "needs a planner whose map tells free from occupied (cell_state()); "
+                               "planner " +
                                    sc.planner.plugin + " has none"));
   }
   return ps;
@@ -316,11 +323,20 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   const size_t free_total = free_c.size() / 3;
   double coverage = has_coverage ? 0.0 : kNaN, explored_t = kNaN;
   const long coverage_every = std::max(1L, std::lround(1.0 / dt));  // once per simulated second
-  // The planner's map: 1 per point whose cell it knows; false (a fault) when the call fails.
-  auto map_known = [&](const double* p, size_t count, uint8_t* out) {
-    if (pvt->known(planner.self(), p, count, out) == 0) return true;
-    fault("planner " + sc.planner.plugin + ": known failed: " + planner.last_error());
+  // The planner's map: 1 per point whose cell it knows (known()), or the cell's CAVERN_CELL_*
+  // state (cell_state(), for the occupied faces); false (a fault) when the call fails.
+  const bool use_cell_state = sc.unknown.occupied;
+  auto map_query = [&](bool states, const double* p, size_t count, uint8_t* out) {
+    const char* what = states ? "cell_state" : "known";
+    if ((states ? pvt->cell_state : pvt->known)(planner.self(), p, count, out) == 0) return true;
+    fault("planner " + sc.planner.plugin + ": " + what + " failed: " + planner.last_error());
     return false;
+  };
+  auto map_known = [&](const double* p, size_t count, uint8_t* out) {
+    return map_query(false, p, count, out);
+  };
+  auto map_cells = [&](const double* p, size_t count, uint8_t* out) {
+    return map_query(use_cell_state, p, count, out);
   };
   auto update_coverage = [&](double now) {
     const size_t n_unknown = unknown_pts.size() / 3;
@@ -448,8 +464,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       if (scan && sc.unknown.within_m > 0) {
         std::vector<double> faces = unknown_faces(
             sc.unknown, khat.position, start_pos, [&](const double* p, size_t count, uint8_t* out) {
-              if (!map_known(p, count, out))
-                std::fill(out, out + count, uint8_t{1});  // nothing unknown rather than all
+              if (!map_cells(p, count, out))  // all free: no faces rather than all
+                std::fill(out, out + count, uint8_t{CAVERN_CELL_FREE});
             });
         cpu_mapping += process_cpu_s() - c1;
         unknown_faces_sum += static_cast<double>(faces.size() / 3);

@@ -1,11 +1,13 @@
 #include "core/unknown_space.hpp"
 
+#include <cavern/plugin_abi.h>
+
 #include <cmath>
 
 namespace cavern {
 
-std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre,
-                                  const double* start, const KnownFn& known) {
+std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre, const double* start,
+                                  const CellsFn& cells) {
   std::vector<double> out;
   if (!(p.within_m > 0) || !(p.cell_m > 0)) return out;
   for (int a = 0; a < 3; ++a)
@@ -17,7 +19,7 @@ std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre,
     dim[a] = static_cast<long>(std::floor((centre[a] + p.within_m) / c)) - lo[a] + 1;
   }
   auto centre_of = [&](long i, int a) { return (static_cast<double>(lo[a] + i) + 0.5) * c; };
-  // The ball's cells, queried in one call; state: -1 outside the ball, 0 unknown, 1 known.
+  // The ball's cells, queried in one call; state: -1 outside the ball, else CAVERN_CELL_*.
   const size_t total = static_cast<size_t>(dim[0] * dim[1] * dim[2]);
   std::vector<int8_t> state(total, -1);
   std::vector<double> pts;
@@ -33,14 +35,25 @@ std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre,
         where.push_back(static_cast<size_t>((i * dim[1] + j) * dim[2] + k));
       }
   std::vector<uint8_t> flags(where.size(), 0);
-  if (!where.empty()) known(pts.data(), where.size(), flags.data());
-  for (size_t w = 0; w < where.size(); ++w) state[where[w]] = flags[w] ? 1 : 0;
+  if (!where.empty()) cells(pts.data(), where.size(), flags.data());
+  for (size_t w = 0; w < where.size(); ++w) {
+    const uint8_t f = flags[w];  // without p.occupied, an occupied cell counts as known
+    int8_t& s = state[where[w]];
+    if (f == CAVERN_CELL_UNKNOWN)
+      s = CAVERN_CELL_UNKNOWN;
+    else if (f == CAVERN_CELL_OCCUPIED && p.occupied)
+      s = CAVERN_CELL_OCCUPIED;
+    else
+      s = CAVERN_CELL_FREE;
+  }
 
   const double free2 = p.start_free_m * p.start_free_m;
-  static constexpr int kFace[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0},
+  static constexpr int kFace[6][3] = {{-1, 0, 0}, {1, 0, 0},  {0, -1, 0},
                                       {0, 1, 0},  {0, 0, -1}, {0, 0, 1}};
   for (size_t w = 0; w < where.size(); ++w) {
-    if (state[where[w]] != 0) continue;
+    // an unknown cell's faces towards known cells; an occupied cell's towards free cells
+    const int8_t me = state[where[w]];
+    if (me == CAVERN_CELL_FREE) continue;
     const long idx = static_cast<long>(where[w]);
     const long cell[3] = {idx / (dim[1] * dim[2]), (idx / dim[2]) % dim[1], idx % dim[2]};
     for (const auto& f : kFace) {
@@ -50,14 +63,16 @@ std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre,
         nb[a] = cell[a] + f[a];
         inside = inside && nb[a] >= 0 && nb[a] < dim[a];
       }
-      if (!inside || state[static_cast<size_t>((nb[0] * dim[1] + nb[1]) * dim[2] + nb[2])] != 1)
+      if (!inside) continue;
+      const int8_t other = state[static_cast<size_t>((nb[0] * dim[1] + nb[1]) * dim[2] + nb[2])];
+      if (me == CAVERN_CELL_UNKNOWN ? other <= CAVERN_CELL_UNKNOWN : other != CAVERN_CELL_FREE)
         continue;
       double q[3], d2 = 0;
       for (int a = 0; a < 3; ++a) {
         q[a] = pts[3 * w + static_cast<size_t>(a)] + 0.5 * c * f[a];
         d2 += (q[a] - start[a]) * (q[a] - start[a]);
       }
-      if (d2 < free2) continue;
+      if (me == CAVERN_CELL_UNKNOWN && d2 < free2) continue;
       out.insert(out.end(), q, q + 3);
     }
   }

@@ -9,6 +9,12 @@
 // (Obstacles::set_extra): a trajectory the filter accepts then stays clear of space nobody
 // has seen. Faces near the start position are left out (the vehicle starts in a volume
 // assumed free: it sits there). Metrics and the planner keep the sensed cloud alone.
+//
+// With occupied on (and a planner whose map says free from occupied: cell_state()), the faces
+// between the map's occupied cells and its free cells in the ball are given too: walls that
+// were sensed once and have since left the cloud's window (keep_scans, keep_near_m) stay
+// obstacles to the filters while they are near. A VLP-16 that flies past a wall at 5 m/s
+// may not see it again for seconds.
 #ifndef CAVERN_CORE_UNKNOWN_SPACE_HPP
 #define CAVERN_CORE_UNKNOWN_SPACE_HPP
 
@@ -23,7 +29,8 @@ namespace cavern {
 struct UnknownFaces {
   double within_m = 0;       // ball radius around the vehicle (0 = off)
   double cell_m = 0.2;       // the map's leaf size; cells are [k cell, (k + 1) cell)
-  double start_free_m = 1.0; // faces this close to the start position are left out
+  double start_free_m = 1.0; // unknown faces this close to the start position are left out
+  bool occupied = false;     // also the faces between occupied and free cells
   // Plugin names of the filters that see the faces (empty: every filter); the others, the
   // planner and the metrics see the sensed cloud alone.
   std::vector<std::string> filters;
@@ -35,14 +42,16 @@ struct UnknownFaces {
   }
 };
 
-// known(points, n, flags): flags[i] = 1 if the map knows points[3i..3i+2]'s cell.
-using KnownFn = std::function<void(const double*, size_t, uint8_t*)>;
+// cells(points, n, states): states[i] = the map's state of points[3i..3i+2]'s cell:
+// CAVERN_CELL_UNKNOWN (0), CAVERN_CELL_FREE (1) or CAVERN_CELL_OCCUPIED (2). A map that only
+// says known or not (known()) writes 1 for known.
+using CellsFn = std::function<void(const double*, size_t, uint8_t*)>;
 
-// Centres of the faces between unknown and known cells, both with centres within within_m of
-// centre, ordered by cell then face (deterministic); 3 numbers per face. None when centre is
-// not finite.
+// Centres of the faces between unknown and known cells (and with p.occupied, between occupied
+// and free cells), both with centres within within_m of centre, ordered by cell then face
+// (deterministic); 3 numbers per face. None when centre is not finite.
 std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre,
-                                  const double* start, const KnownFn& known);
+                                  const double* start, const CellsFn& cells);
 
 }  // namespace cavern
 

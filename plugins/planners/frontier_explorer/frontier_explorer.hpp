@@ -74,7 +74,8 @@
 //   yaw_gain              [1/s]  >= 0, default 1
 //   max_yaw_rate_radps    [rad/s] >= 0, default 1.5
 //
-// known(): 1 where OctoMap's search() finds a node (free or occupied). save_map(): .bt.
+// known(): 1 where OctoMap's search() finds a node (free or occupied); cell_state(): that
+// node's state (CAVERN_CELL_*, occupied by OctoMap's threshold). save_map(): .bt.
 // diagnostics() (stored once at the end of a run):
 //   {"done", "path": [[x,y,z]...] (<= ~100), "spline": [...] (<= ~100), "carrot", "target",
 //    "clusters": [{"c": [x,y,z], "n": cells}] (the 20 best of the last replan), "frontiers",
@@ -146,6 +147,7 @@ class FrontierExplorer {
 
   void plan(const cavern_planner_input& in, cavern_planner_output& out);
   void known(const double* pts, size_t n, uint8_t* out);
+  void cell_state(const double* pts, size_t n, uint8_t* out);
   void save_map(const std::string& path);
   std::string diagnostics();
 

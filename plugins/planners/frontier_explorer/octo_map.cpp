@@ -181,6 +181,12 @@ bool OctoMapper::known(const Vec3& p) const {
   return impl_->tree.search(p[0], p[1], p[2]) != nullptr;
 }
 
+CellState OctoMapper::state_at(const Vec3& p) const {
+  const octomap::OcTreeNode* n = impl_->tree.search(p[0], p[1], p[2]);
+  if (!n) return CellState::Unknown;
+  return impl_->tree.isNodeOccupied(n) ? CellState::Occupied : CellState::Free;
+}
+
 void OctoMapper::set_cell(const GridKey& k, CellState s) {
   if (s == CellState::Unknown) throw std::invalid_argument("set_cell: cannot set unknown");
   auto& tree = impl_->tree;

@@ -74,6 +74,7 @@ class OctoMapper : public OccupancyQuery {
   CellState state(const GridKey& k) const override;
   double resolution() const override;
   bool known(const Vec3& p) const;
+  CellState state_at(const Vec3& p) const;  // the state of p's cell (as known(): search())
 
   // Hand building (tests): sets a cell to clamped free or occupied.
   void set_cell(const GridKey& k, CellState s);

@@ -154,6 +154,16 @@ void FrontierExplorer::known(const double* pts, size_t n, uint8_t* out) {
     out[i] = m.known({pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]}) ? 1 : 0;
 }
 
+void FrontierExplorer::cell_state(const double* pts, size_t n, uint8_t* out) {
+  const auto& m = ex_->map();
+  for (size_t i = 0; i < n; ++i) {
+    const explore::CellState c = m.state_at({pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]});
+    out[i] = c == explore::CellState::Occupied ? CAVERN_CELL_OCCUPIED
+             : c == explore::CellState::Free   ? CAVERN_CELL_FREE
+                                               : CAVERN_CELL_UNKNOWN;
+  }
+}
+
 void FrontierExplorer::save_map(const std::string& path) { ex_->map().save(path); }
 
 std::string FrontierExplorer::diagnostics() { return ex_->diagnostics_json(); }
