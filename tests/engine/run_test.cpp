@@ -278,8 +278,8 @@ TEST(Run, UnknownFacesReachTheNamedFiltersAndNotTheMetrics) {
   const std::string common = " --set /duration_s=1.5 --quiet";
   const std::string chain =
       R"( --set '/filters=[{"plugin":"passthrough","params":{}},{"plugin":"backup","params":{"robust":false}}]')";
-  auto run = [&](const std::string& out, const std::string& faces) {
-    ASSERT_EQ(run_cavern("run '" + sc + "' --out '" + (dir / out) + "'" + common + chain +
+  auto run = [&](const std::string& out, const std::string& faces, const std::string& more = "") {
+    ASSERT_EQ(run_cavern("run '" + sc + "' --out '" + (dir / out) + "'" + common + chain + more +
                          (faces.empty() ? "" : " --set '/sensors/obstacles/unknown=" + faces + "'"))
                   .code,
               0);
@@ -287,7 +287,10 @@ TEST(Run, UnknownFacesReachTheNamedFiltersAndNotTheMetrics) {
   run("sensed", "");
   run("all", R"({"within_m":4})");
   run("passthrough_only", R"({"within_m":4,"filters":["passthrough"]})");
-  run("occupied", R"({"within_m":4,"occupied":true})");
+  // the cloud of the last scan alone, so that walls the map holds leave it (by 2.8 s)
+  const std::string last_scan = " --set /sensors/obstacles/keep_scans=1 --set /duration_s=4";
+  run("all_last_scan", R"({"within_m":4})", last_scan);
+  run("occupied", R"({"within_m":4,"occupied":true})", last_scan);
   const std::string sensed = read_text(dir / "sensed/timeseries.csv");
   // The backup filter that does not see them behaves as without them, whatever the others see.
   EXPECT_EQ(read_text(dir / "passthrough_only/timeseries.csv"), sensed);
@@ -301,12 +304,14 @@ TEST(Run, UnknownFacesReachTheNamedFiltersAndNotTheMetrics) {
   EXPECT_EQ(read_json(dir / "all/scenario.json")["sensors"]["obstacles"]["unknown"]["within_m"], 4);
   EXPECT_FALSE(
       read_json(dir / "all/scenario.json")["sensors"]["obstacles"]["unknown"].contains("occupied"));
-  // With the map's occupied cells too: more faces, other barriers, the same metrics' cloud.
+  // With the map's occupied cells that the cloud has lost: more points, other barriers.
   Json occ = read_json(dir / "occupied/summary.json");
-  EXPECT_GT(occ["unknown_faces_mean"].get<double>(), with["unknown_faces_mean"].get<double>());
-  auto c = read_csv(dir / "occupied/timeseries.csv");
-  ASSERT_EQ(c["h_T"].size(), b["h_T"].size());
-  EXPECT_NE(c["h_T"], b["h_T"]);
+  Json last = read_json(dir / "all_last_scan/summary.json");
+  EXPECT_GT(occ["unknown_faces_mean"].get<double>(), last["unknown_faces_mean"].get<double>());
+  auto c = read_csv(dir / "occupied/timeseries.csv"),
+       d = read_csv(dir / "all_last_scan/timeseries.csv");
+  ASSERT_EQ(c["h_T"].size(), d["h_T"].size());
+  EXPECT_NE(c["h_T"], d["h_T"]);
   EXPECT_EQ(
       read_json(dir / "occupied/scenario.json")["sensors"]["obstacles"]["unknown"]["occupied"],
       true);

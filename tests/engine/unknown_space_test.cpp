@@ -112,10 +112,11 @@ const CellsFn kBoxWithBlock = [](const double* p, size_t n, uint8_t* out) {
                                  : CAVERN_CELL_UNKNOWN;
 };
 
-// With occupied off an occupied cell is just known; with it on, the block's 24 outer faces
-// (towards free cells) come too, also within start_free_m of the start (a wall near the start
-// is a wall), and only those within the ball.
-TEST(UnknownFaces, OccupiedCellsGiveTheirFacesTowardsFreeCells) {
+// With occupied off an occupied cell is just known. With it on, the centres of the block's 8
+// cells come too (each borders a free cell), also within start_free_m of the start (a wall
+// near the start is a wall), only those within the ball, and not those the sensed cloud
+// covers.
+TEST(UnknownFaces, OccupiedCellsThatBorderFreeSpaceAndAreNotCoveredGiveTheirCentres) {
   const double centre[3] = {1, 1, 1}, far_start[3] = {50, 50, 50};
   UnknownFaces p;
   p.within_m = 3;
@@ -123,50 +124,36 @@ TEST(UnknownFaces, OccupiedCellsGiveTheirFacesTowardsFreeCells) {
   const std::set<Face> box = brute(centre, 3, far_start, 1.0);
   EXPECT_EQ(as_set(unknown_faces(p, centre, far_start, kBoxWithBlock), 0.2), box);
   p.occupied = true;
-  std::set<Face> block;  // in half cells: the block spans [8, 12) on each axis
-  for (int a = 0; a < 3; ++a)
-    for (long side : {8L, 12L})
-      for (long u : {9L, 11L})
-        for (long v : {9L, 11L}) {
-          Face f{};
-          f[a] = side;
-          f[(a + 1) % 3] = u;
-          f[(a + 2) % 3] = v;
-          block.insert(f);
-        }
-  ASSERT_EQ(block.size(), 24u);
+  std::set<Face> block;  // cell centres in half cells: 9 and 11 on each axis
+  for (long i : {9L, 11L})
+    for (long j : {9L, 11L})
+      for (long k : {9L, 11L}) block.insert({i, j, k});
   std::set<Face> want = box;
   want.insert(block.begin(), block.end());
   const std::vector<double> pts = unknown_faces(p, centre, far_start, kBoxWithBlock);
   EXPECT_EQ(as_set(pts, 0.2), want);
-  EXPECT_EQ(pts.size() / 3, want.size()) << "each face once";
-  // the start at the block: its faces stay, the box's faces near it (none within 0.5 m) too
+  EXPECT_EQ(pts.size() / 3, want.size()) << "each point once";
+  // the start at the block: its cells stay (the box's faces are all > 0.5 m from it)
   const double start[3] = {1, 1, 1};
   p.start_free_m = 0.5;
   EXPECT_EQ(as_set(unknown_faces(p, centre, start, kBoxWithBlock), 0.2), want);
-  // a small ball around a point beside the block: only the block's faces within it
-  const double beside[3] = {1.5, 1.0, 1.0};
-  p.within_m = 0.45;
-  std::set<Face> near;
-  for (const Face& f : block) {
-    const double q[3] = {f[0] * 0.1, f[1] * 0.1, f[2] * 0.1};
-    const double free_c[3] = {q[0] + (f[0] == 12  ? 0.1
-                                      : f[0] == 8 ? -0.1
-                                                  : 0),
-                              q[1] + (f[1] == 12  ? 0.1
-                                      : f[1] == 8 ? -0.1
-                                                  : 0),
-                              q[2] + (f[2] == 12  ? 0.1
-                                      : f[2] == 8 ? -0.1
-                                                  : 0)};
-    const double occ_c[3] = {2 * q[0] - free_c[0], 2 * q[1] - free_c[1], 2 * q[2] - free_c[2]};
-    auto d = [&](const double* a) {
-      return std::hypot(a[0] - beside[0], a[1] - beside[1], a[2] - beside[2]);
-    };
-    if (d(free_c) <= 0.45 && d(occ_c) <= 0.45) near.insert(f);
-  }
-  EXPECT_FALSE(near.empty());
-  EXPECT_EQ(as_set(unknown_faces(p, beside, far_start, kBoxWithBlock), 0.2), near);
+  // a ball of 0.25 m around (1.3, 1.1, 1.1): the cell centred at (1.1, 1.1, 1.1) and its free
+  // neighbour (1.3, 1.1, 1.1) only
+  const double beside[3] = {1.3, 1.1, 1.1};
+  p.within_m = 0.25;
+  EXPECT_EQ(as_set(unknown_faces(p, beside, far_start, kBoxWithBlock), 0.2),
+            (std::set<Face>{{11, 11, 11}}));
+  // a cloud with one point in the cell centred at (0.9, 0.9, 0.9): that cell is left out
+  p.within_m = 3;
+  const CoveredFn covered = [](const double* lo, const double* hi) {
+    const double q[3] = {0.85, 0.95, 0.81};
+    for (int a = 0; a < 3; ++a)
+      if (!(q[a] >= lo[a] && q[a] <= hi[a])) return false;
+    return true;
+  };
+  std::set<Face> less = want;
+  less.erase({9, 9, 9});
+  EXPECT_EQ(as_set(unknown_faces(p, centre, far_start, kBoxWithBlock, covered), 0.2), less);
 }
 
 }  // namespace

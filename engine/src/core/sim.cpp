@@ -463,9 +463,14 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       // unknown space near the vehicle, from the map this scan went into, for the filters
       if (scan && sc.unknown.within_m > 0) {
         std::vector<double> faces = unknown_faces(
-            sc.unknown, khat.position, start_pos, [&](const double* p, size_t count, uint8_t* out) {
+            sc.unknown, khat.position, start_pos,
+            [&](const double* p, size_t count, uint8_t* out) {
               if (!map_cells(p, count, out))  // all free: no faces rather than all
                 std::fill(out, out + count, uint8_t{CAVERN_CELL_FREE});
+            },
+            [&](const double* lo, const double* hi) {  // the sensed cloud has that wall
+              return sensed && sensed->count > 0 &&
+                     sensed->box_distance(sensed->ctx, lo, hi) <= 0.0;
             });
         cpu_mapping += process_cpu_s() - c1;
         unknown_faces_sum += static_cast<double>(faces.size() / 3);

@@ -7,7 +7,7 @@
 namespace cavern {
 
 std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre, const double* start,
-                                  const CellsFn& cells) {
+                                  const CellsFn& cells, const CoveredFn& covered) {
   std::vector<double> out;
   if (!(p.within_m > 0) || !(p.cell_m > 0)) return out;
   for (int a = 0; a < 3; ++a)
@@ -51,9 +51,11 @@ std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre, c
   static constexpr int kFace[6][3] = {{-1, 0, 0}, {1, 0, 0},  {0, -1, 0},
                                       {0, 1, 0},  {0, 0, -1}, {0, 0, 1}};
   for (size_t w = 0; w < where.size(); ++w) {
-    // an unknown cell's faces towards known cells; an occupied cell's towards free cells
+    // an unknown cell's faces towards known cells; an occupied cell's centre if it borders a
+    // free cell
     const int8_t me = state[where[w]];
     if (me == CAVERN_CELL_FREE) continue;
+    bool borders_free = false;
     const long idx = static_cast<long>(where[w]);
     const long cell[3] = {idx / (dim[1] * dim[2]), (idx / dim[2]) % dim[1], idx % dim[2]};
     for (const auto& f : kFace) {
@@ -65,15 +67,24 @@ std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre, c
       }
       if (!inside) continue;
       const int8_t other = state[static_cast<size_t>((nb[0] * dim[1] + nb[1]) * dim[2] + nb[2])];
-      if (me == CAVERN_CELL_UNKNOWN ? other <= CAVERN_CELL_UNKNOWN : other != CAVERN_CELL_FREE)
+      if (me == CAVERN_CELL_OCCUPIED) {
+        borders_free = borders_free || other == CAVERN_CELL_FREE;
         continue;
+      }
+      if (other <= CAVERN_CELL_UNKNOWN) continue;
       double q[3], d2 = 0;
       for (int a = 0; a < 3; ++a) {
         q[a] = pts[3 * w + static_cast<size_t>(a)] + 0.5 * c * f[a];
         d2 += (q[a] - start[a]) * (q[a] - start[a]);
       }
-      if (me == CAVERN_CELL_UNKNOWN && d2 < free2) continue;
+      if (d2 < free2) continue;
       out.insert(out.end(), q, q + 3);
+    }
+    if (borders_free) {
+      const double* q = &pts[3 * w];
+      const double box_lo[3] = {q[0] - 0.5 * c, q[1] - 0.5 * c, q[2] - 0.5 * c};
+      const double box_hi[3] = {q[0] + 0.5 * c, q[1] + 0.5 * c, q[2] + 0.5 * c};
+      if (!covered || !covered(box_lo, box_hi)) out.insert(out.end(), q, q + 3);
     }
   }
   return out;

@@ -10,11 +10,14 @@
 // has seen. Faces near the start position are left out (the vehicle starts in a volume
 // assumed free: it sits there). Metrics and the planner keep the sensed cloud alone.
 //
-// With occupied on (and a planner whose map says free from occupied: cell_state()), the faces
-// between the map's occupied cells and its free cells in the ball are given too: walls that
-// were sensed once and have since left the cloud's window (keep_scans, keep_near_m) stay
-// obstacles to the filters while they are near. A VLP-16 that flies past a wall at 5 m/s
-// may not see it again for seconds.
+// With occupied on (and a planner whose map says free from occupied: cell_state()), the
+// centres of the map's occupied cells in the ball that border a free cell and hold no point
+// of the sensed cloud are given too: walls that were sensed once and have since left the
+// cloud's window (keep_scans, keep_near_m) stay obstacles to the filters while they are near
+// (a VLP-16 that flies past a wall at 5 m/s may not see it again for seconds), and where the
+// cloud has the wall it alone stands for it. Centres rather than the faces towards free
+// space: a face lies up to a cell in front of the surface, and in the paper cave's tight
+// passages that margin kept the backup filter's barrier below 0 for minutes (session 16).
 #ifndef CAVERN_CORE_UNKNOWN_SPACE_HPP
 #define CAVERN_CORE_UNKNOWN_SPACE_HPP
 
@@ -30,7 +33,7 @@ struct UnknownFaces {
   double within_m = 0;       // ball radius around the vehicle (0 = off)
   double cell_m = 0.2;       // the map's leaf size; cells are [k cell, (k + 1) cell)
   double start_free_m = 1.0; // unknown faces this close to the start position are left out
-  bool occupied = false;     // also the faces between occupied and free cells
+  bool occupied = false;     // also the occupied cells (see above)
   // Plugin names of the filters that see the faces (empty: every filter); the others, the
   // planner and the metrics see the sensed cloud alone.
   std::vector<std::string> filters;
@@ -47,11 +50,16 @@ struct UnknownFaces {
 // says known or not (known()) writes 1 for known.
 using CellsFn = std::function<void(const double*, size_t, uint8_t*)>;
 
-// Centres of the faces between unknown and known cells (and with p.occupied, between occupied
-// and free cells), both with centres within within_m of centre, ordered by cell then face
-// (deterministic); 3 numbers per face. None when centre is not finite.
+// covered(lo, hi): true if the box [lo, hi] holds a point of the sensed cloud.
+using CoveredFn = std::function<bool(const double*, const double*)>;
+
+// Centres of the faces between unknown and known cells, both with centres within within_m of
+// centre, and with p.occupied the centres of the occupied cells there that have a free
+// 6-neighbour and are not covered; ordered by cell then face (deterministic); 3 numbers per
+// point. None when centre is not finite. covered may be empty (no cell is covered).
 std::vector<double> unknown_faces(const UnknownFaces& p, const double* centre,
-                                  const double* start, const CellsFn& cells);
+                                  const double* start, const CellsFn& cells,
+                                  const CoveredFn& covered = {});
 
 }  // namespace cavern
 
