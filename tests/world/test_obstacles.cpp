@@ -72,6 +72,17 @@ void expect_brute_force(const Obstacles& o, const std::vector<double>& pts, uint
     EXPECT_NEAR(o.box_distance(lo, hi, extra), bb, 1e-12);
     const double lo_a[3] = {lo.x(), lo.y(), lo.z()}, hi_a[3] = {hi.x(), hi.y(), hi.z()};
     EXPECT_NEAR(abi.box_distance(abi.ctx, lo_a, hi_a), bb, 1e-12);
+    EXPECT_EQ(o.any_in_box(lo, hi, extra), bb == 0);
+    if (n > 0) {  // a small box with a point on its face: in; moved off by 1e-9: out
+      const Eigen::Vector3d c = at(pts, bi), e(0.02, 0.03, 0.01);
+      EXPECT_TRUE(o.any_in_box(c, c + e, extra));
+      EXPECT_TRUE(o.any_in_box(c - e, c, extra));
+      const Eigen::Vector3d off(1e-9, 0, 0);
+      double gap = 1e300;
+      for (size_t i = 0; i < n; ++i)
+        gap = std::min(gap, box_point(c + off, c + off + e, at(pts, i)));
+      EXPECT_EQ(o.any_in_box(c + off, c + off + e, extra), gap == 0);
+    }
     const double p_a[3] = {p.x(), p.y(), p.z()};
     EXPECT_NEAR(abi.nearest(abi.ctx, p_a, nullptr), best, 1e-12);
     // radius, nearest first
@@ -132,9 +143,9 @@ TEST(Obstacles, MultiScanQueriesEqualBruteForce) {
     Obstacles::Shape shape;
     uint64_t scans;
   };
-  for (const Case& c : {Case{1, {}, 6}, Case{4, {}, 12}, Case{10, {}, 40}, Case{30, {}, 45},
-                        Case{13, {}, 40}, Case{3, {2, 4}, 20}, Case{7, {2, 4}, 25},
-                        Case{5, {3, 9}, 25}}) {
+  for (const Case& c :
+       {Case{1, {}, 6}, Case{4, {}, 12}, Case{10, {}, 40}, Case{30, {}, 45}, Case{13, {}, 40},
+        Case{3, {2, 4}, 20}, Case{7, {2, 4}, 25}, Case{5, {3, 9}, 25}}) {
     Obstacles o(c.shape);
     std::deque<std::vector<double>> kept;
     for (uint64_t k = 0; k < c.scans; ++k) {
@@ -339,8 +350,8 @@ TEST(Obstacles, NearMemoryQueriesEqualBruteForce) {
       EXPECT_EQ(std::adjacent_find(voxels.begin(), voxels.end()), voxels.end());
       bool some_near = false;
       for (size_t j = 0; j < expired.size() && !some_near; j += 3)
-        some_near = (Eigen::Vector3d(expired[j], expired[j + 1], expired[j + 2]) - origin).norm() <
-                    radius;
+        some_near =
+            (Eigen::Vector3d(expired[j], expired[j + 1], expired[j + 2]) - origin).norm() < radius;
       EXPECT_EQ(o.near_size() > 0, some_near);
       if (!all.empty() && k % 4 == 0) expect_brute_force(o, all, 300 + k);
     }

@@ -35,6 +35,8 @@ class Sensing {
   // extra points too (set_extra_obstacles), which sensed_obstacles() leaves out.
   virtual const cavern_obstacles* obstacles() const = 0;
   virtual const cavern_obstacles* sensed_obstacles() const = 0;
+  // True if a point of the sensed cloud lies in the box [lo, hi].
+  virtual bool sensed_in_box(const double* lo, const double* hi) const = 0;
   // Points that are obstacles to the filters until the next scan (unknown_space.hpp).
   virtual void set_extra_obstacles(std::vector<double> points) = 0;
   // Ground truth between two physics positions; max_speed bounds the speed over the step.

@@ -24,6 +24,7 @@ class NullSensing final : public Sensing {
   const cavern_scan* poll_scan(double) override { return nullptr; }
   const cavern_obstacles* obstacles() const override { return &obs_; }
   const cavern_obstacles* sensed_obstacles() const override { return &obs_; }
+  bool sensed_in_box(const double*, const double*) const override { return false; }
   void set_extra_obstacles(std::vector<double>) override {}
   void monitor_step(double, const double*, const double*, double) override {}
   GroundTruth monitor() const override { return {}; }

@@ -145,6 +145,9 @@ class WorldSensing final : public Sensing {
 
   const cavern_obstacles* obstacles() const override { return &obstacles_.abi(); }
   const cavern_obstacles* sensed_obstacles() const override { return &obstacles_.sensed_abi(); }
+  bool sensed_in_box(const double* lo, const double* hi) const override {
+    return obstacles_.any_in_box({lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}, false);
+  }
   void set_extra_obstacles(std::vector<double> points) override {
     const double c0 = cpu_now();
     obstacles_.set_extra(std::move(points));

@@ -469,8 +469,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
                 std::fill(out, out + count, uint8_t{CAVERN_CELL_FREE});
             },
             [&](const double* lo, const double* hi) {  // the sensed cloud has that wall
-              return sensed && sensed->count > 0 &&
-                     sensed->box_distance(sensed->ctx, lo, hi) <= 0.0;
+              return sensing->sensed_in_box(lo, hi);
             });
         cpu_mapping += process_cpu_s() - c1;
         unknown_faces_sum += static_cast<double>(faces.size() / 3);

@@ -179,9 +179,8 @@ double c_nearest(void* ctx, const double* p, size_t* index) {
 }
 template <bool Extra>
 double c_box(void* ctx, const double* lo, const double* hi) {
-  return static_cast<const Obstacles*>(ctx)->box_distance(Eigen::Vector3d(lo[0], lo[1], lo[2]),
-                                                          Eigen::Vector3d(hi[0], hi[1], hi[2]),
-                                                          Extra);
+  return static_cast<const Obstacles*>(ctx)->box_distance(
+      Eigen::Vector3d(lo[0], lo[1], lo[2]), Eigen::Vector3d(hi[0], hi[1], hi[2]), Extra);
 }
 template <bool Extra>
 size_t c_within(void* ctx, const double* p, double r, size_t* out, size_t max_out) {
@@ -209,9 +208,9 @@ struct Obstacles::Part {
 };
 
 struct Obstacles::Node {
-  std::unique_ptr<Tree> tree;  // null when the scans have no point
-  uint64_t first = 0, last = 0;  // sequence numbers of its scans
-  int level = 0;                 // base^level scans when built; -1: one tree over the window
+  std::unique_ptr<Tree> tree;       // null when the scans have no point
+  uint64_t first = 0, last = 0;     // sequence numbers of its scans
+  int level = 0;                    // base^level scans when built; -1: one tree over the window
   std::vector<size_t> scan_points;  // points per scan, oldest first
 };
 
@@ -305,7 +304,8 @@ void Obstacles::find_parts() {
     for (uint64_t id = n.first; id < first && id <= n.last; ++id)
       skip += n.scan_points[id - n.first];
     const size_t live = n.tree ? n.tree->size() - skip : 0;
-    if (live > 0) parts_.push_back({n.tree.get(), {uint32_t(skip), int64_t(offset) - int64_t(skip)}});
+    if (live > 0)
+      parts_.push_back({n.tree.get(), {uint32_t(skip), int64_t(offset) - int64_t(skip)}});
     offset += live;
   }
   // Newest first: the newest scans were taken nearest the vehicle, so their best usually
@@ -368,8 +368,7 @@ void Obstacles::add_scan_tree(size_t scan) {
   }
 }
 
-void Obstacles::index_whole_window(uint64_t first, uint64_t last,
-                                   std::vector<size_t> scan_points) {
+void Obstacles::index_whole_window(uint64_t first, uint64_t last, std::vector<size_t> scan_points) {
   forest_.clear();
   Node whole;
   whole.level = -1;
@@ -441,7 +440,8 @@ void Obstacles::update(const Scan& scan, int keep_scans, bool windowed) {
     near.clear();
   }
   begin_ += 3 * expired;
-  if (begin_ > buf_.size() - begin_) buf_.erase(buf_.begin(), buf_.begin() + long(begin_)), begin_ = 0;
+  if (begin_ > buf_.size() - begin_)
+    buf_.erase(buf_.begin(), buf_.begin() + long(begin_)), begin_ = 0;
   buf_.insert(buf_.end(), near.begin(), near.end());
   near_count_ = near.size() / 3;
   if (near_count_ > 0 && windowed) {
@@ -532,7 +532,16 @@ std::vector<size_t> Obstacles::within(const Eigen::Vector3d& p, double r) const 
 
 double Obstacles::box_distance(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
                                bool extra) const {
-  double best = kInf;
+  return std::sqrt(box_distance2_below(lo, hi, kInf, extra));
+}
+
+bool Obstacles::any_in_box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, bool extra) const {
+  // Below the least positive double only 0 is left: every cell apart from the box is pruned.
+  return box_distance2_below(lo, hi, std::numeric_limits<double>::min(), extra) == 0;
+}
+
+double Obstacles::box_distance2_below(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                                      double best, bool extra) const {
   const size_t n = parts_.size() + (extra && extra_tree_ ? 1 : 0);
   for (size_t j = 0; j < n && best > 0; ++j) {
     const Tree& t = j < parts_.size() ? *parts_[j].tree : *extra_tree_;
@@ -540,7 +549,7 @@ double Obstacles::box_distance(const Eigen::Vector3d& lo, const Eigen::Vector3d&
     if (bbox_gap2(t.kd, lo, hi) >= best) continue;
     best = box_distance2(t.kd, t.pts.data(), skip, lo, hi, best);
   }
-  return std::sqrt(best);
+  return best;
 }
 
 }  // namespace cavern

@@ -96,6 +96,9 @@ class Obstacles {
   // +inf if empty). KD-tree descent pruned by the box-to-cell distance.
   double box_distance(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
                       bool extra = true) const;
+  // True if a point lies in the box [lo, hi] (box_distance == 0, without looking farther:
+  // only the tree cells that meet the box are visited).
+  bool any_in_box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, bool extra = true) const;
   // Writes up to max_out indices of points within r of p, nearest first; returns how many
   // points are within r in all.
   size_t within(const Eigen::Vector3d& p, double r, size_t* out, size_t max_out,
@@ -116,6 +119,9 @@ class Obstacles {
   const cavern_obstacles& sensed_abi() const { return sensed_abi_; }
 
  private:
+  // The squared box distance if below best, else best (the trees pruned by it).
+  double box_distance2_below(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double best,
+                             bool extra) const;
   struct Tree;
   struct Node;  // a tree over consecutive scans of the window
   struct Part;  // a tree, the prefix of its points to skip, and its offset into points()
@@ -136,19 +142,19 @@ class Obstacles {
   // moved about once, instead of the whole window at every scan).
   std::vector<double> buf_;
   size_t begin_ = 0;
-  std::deque<size_t> scan_points_;       // points of each scan of the window
-  std::deque<uint64_t> scan_id_;         // their sequence numbers
+  std::deque<size_t> scan_points_;  // points of each scan of the window
+  std::deque<uint64_t> scan_id_;    // their sequence numbers
   uint64_t next_id_ = 0;
-  std::vector<Node> forest_;             // oldest first; covers the window
-  std::vector<Part> parts_;              // newest first, what queries visit
+  std::vector<Node> forest_;  // oldest first; covers the window
+  std::vector<Part> parts_;   // newest first, what queries visit
   size_t points_indexed_ = 0;
   uint64_t state_ = 0;  // changes at every update (see nearest())
   double near_radius_ = 0, near_voxel_ = 0.05;
-  size_t near_count_ = 0;              // the last near_count_ points of buf_
+  size_t near_count_ = 0;                                  // the last near_count_ points of buf_
   Eigen::Vector3d near_origin_ = Eigen::Vector3d::Zero();  // the newest sensor origin
-  std::unique_ptr<Tree> near_tree_;    // over them (windowed; else in the whole tree)
-  size_t extra_count_ = 0;             // the last extra_count_ points of buf_
-  std::unique_ptr<Tree> extra_tree_;   // over them
+  std::unique_ptr<Tree> near_tree_;   // over them (windowed; else in the whole tree)
+  size_t extra_count_ = 0;            // the last extra_count_ points of buf_
+  std::unique_ptr<Tree> extra_tree_;  // over them
   cavern_obstacles abi_{}, sensed_abi_{};
 };
 
