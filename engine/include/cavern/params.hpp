@@ -229,6 +229,8 @@ template <class T>
 class ParamTable {
  public:
   ParamTable(std::initializer_list<ParamEntry<T>> entries) : entries_(entries) {}
+  // Entries put together from parts shared between plugins (e.g. a common group of params).
+  explicit ParamTable(std::vector<ParamEntry<T>> entries) : entries_(std::move(entries)) {}
 
   // Parses a JSON object; `base` prefixes every pointer in error messages.
   // `check`, if set, validates cross-field constraints after parsing and throws ParamError.

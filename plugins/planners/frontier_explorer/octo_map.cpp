@@ -187,6 +187,20 @@ CellState OctoMapper::state_at(const Vec3& p) const {
   return impl_->tree.isNodeOccupied(n) ? CellState::Occupied : CellState::Free;
 }
 
+void OctoMapper::known(const double* pts, size_t n, uint8_t* out) const {
+  for (size_t i = 0; i < n; ++i)
+    out[i] = known({pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]}) ? 1 : 0;
+}
+
+void OctoMapper::cell_state(const double* pts, size_t n, uint8_t* out) const {
+  for (size_t i = 0; i < n; ++i) {
+    const CellState c = state_at({pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]});
+    out[i] = c == CellState::Occupied ? CAVERN_CELL_OCCUPIED
+             : c == CellState::Free   ? CAVERN_CELL_FREE
+                                      : CAVERN_CELL_UNKNOWN;
+  }
+}
+
 void OctoMapper::set_cell(const GridKey& k, CellState s) {
   if (s == CellState::Unknown) throw std::invalid_argument("set_cell: cannot set unknown");
   auto& tree = impl_->tree;

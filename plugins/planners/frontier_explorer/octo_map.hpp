@@ -75,6 +75,10 @@ class OctoMapper : public OccupancyQuery {
   double resolution() const override;
   bool known(const Vec3& p) const;
   CellState state_at(const Vec3& p) const;  // the state of p's cell (as known(): search())
+  // The planner ABI's known() and cell_state() over n points (3n doubles): 1 / 0, and
+  // CAVERN_CELL_UNKNOWN / FREE / OCCUPIED.
+  void known(const double* pts, size_t n, uint8_t* out) const;
+  void cell_state(const double* pts, size_t n, uint8_t* out) const;
 
   // Hand building (tests): sets a cell to clamped free or occupied.
   void set_cell(const GridKey& k, CellState s);

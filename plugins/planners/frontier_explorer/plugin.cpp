@@ -1,24 +1,14 @@
 #include "planners/frontier_explorer/frontier_explorer.hpp"
 
+#include "planners/frontier_explorer/map_params.hpp"
+
 namespace cavern::plugins {
 
 const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
   using P = Params;
-  static const ParamTable<P> t{
-      number("resolution_m", &P::resolution_m, "m", "OctoMap leaf size",
-             Range{0.02, 2, false, false}),
-      number("insert_max_range_m", &P::insert_max_range_m, "m",
-             "returns beyond carve free space up to this range only (0 = no limit)",
-             non_negative()),
-      number("miss_range_m", &P::miss_range_m, "m",
-             "rays without return carve free space this far (dedup/early; 0 = ignore)",
-             non_negative()),
-      string("insert_policy", &P::insert_policy,
-             "full = insertPointCloud of the whole scan; dedup = one ray per endpoint voxel; "
-             "early = dedup with rays stopped at cells already traced",
-             {"full", "dedup", "early"}),
-      number("prob_hit", &P::prob_hit, "", "OctoMap hit probability", Range{0.5, 1, true, true}),
-      number("prob_miss", &P::prob_miss, "", "OctoMap miss probability", Range{0, 0.5, true, true}),
+  static const ParamTable<P> t = [] {
+    std::vector<ParamEntry<P>> entries = explore::map_param_entries<P>();
+    const std::vector<ParamEntry<P>> own{
       number("clearance_margin_m", &P::clearance_margin_m, "m",
              "path clearance beyond the collision radius", non_negative()),
       number("tight_clearance_margin_m", &P::tight_clearance_margin_m, "m",
@@ -85,17 +75,15 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
       number("yaw_gain", &P::yaw_gain, "1/s", "yaw-rate gain", non_negative()),
       number("max_yaw_rate_radps", &P::max_yaw_rate_radps, "rad/s", "yaw-rate cap",
              non_negative())};
+    entries.insert(entries.end(), own.begin(), own.end());
+    return ParamTable<P>(std::move(entries));
+  }();
   return t;
 }
 
 explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double collision_radius_m) {
   explore::ExplorerParams e;
-  e.map.resolution_m = p.resolution_m;
-  e.map.insert_max_range_m = p.insert_max_range_m;
-  e.map.miss_range_m = p.miss_range_m;
-  e.map.policy = p.insert_policy;
-  e.map.prob_hit = p.prob_hit;
-  e.map.prob_miss = p.prob_miss;
+  e.map = explore::map_params(p);
   e.collision_radius_m = collision_radius_m;
   e.clearance_margin_m = p.clearance_margin_m;
   e.tight_clearance_margin_m = p.tight_clearance_margin_m;
@@ -149,19 +137,11 @@ void FrontierExplorer::plan(const cavern_planner_input& in, cavern_planner_outpu
 }
 
 void FrontierExplorer::known(const double* pts, size_t n, uint8_t* out) {
-  const auto& m = ex_->map();
-  for (size_t i = 0; i < n; ++i)
-    out[i] = m.known({pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]}) ? 1 : 0;
+  ex_->map().known(pts, n, out);
 }
 
 void FrontierExplorer::cell_state(const double* pts, size_t n, uint8_t* out) {
-  const auto& m = ex_->map();
-  for (size_t i = 0; i < n; ++i) {
-    const explore::CellState c = m.state_at({pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]});
-    out[i] = c == explore::CellState::Occupied ? CAVERN_CELL_OCCUPIED
-             : c == explore::CellState::Free   ? CAVERN_CELL_FREE
-                                               : CAVERN_CELL_UNKNOWN;
-  }
+  ex_->map().cell_state(pts, n, out);
 }
 
 void FrontierExplorer::save_map(const std::string& path) { ex_->map().save(path); }
