@@ -317,6 +317,49 @@ TEST(Run, UnknownFacesReachTheNamedFiltersAndNotTheMetrics) {
       true);
 }
 
+// constant_velocity_mapped flies constant_velocity's command and maps every scan: without
+// unknown space the run is the same as constant_velocity's (every timeseries column but
+// coverage, which only a map gives); its map is saved as map.bt, reported in summary.json and
+// reaches the filters through sensors.obstacles.unknown.
+TEST(Run, ConstantVelocityMappedFliesTheSameCommandAndMapsTheWall) {
+  TempDir dir;
+  const std::string sc = source_path("scenarios/wall_dash.json");
+  const std::string common =
+      " --set /duration_s=1.2 --quiet"
+      R"( --set '/filters=[{"plugin":"backup","params":{"robust":false}}]')";
+  auto run = [&](const std::string& out, const std::string& more) {
+    ASSERT_EQ(run_cavern("run '" + sc + "' --out '" + (dir / out) + "'" + common + more).code, 0);
+  };
+  run("plain", "");
+  const std::string mapped = " --set /planner/plugin=constant_velocity_mapped";
+  run("mapped", mapped);
+  run("mapped_unknown",
+      mapped + R"( --set '/sensors/obstacles/unknown={"within_m":4,"occupied":true}')");
+  auto plain = read_csv(dir / "plain/timeseries.csv");
+  auto a = read_csv(dir / "mapped/timeseries.csv");
+  ASSERT_EQ(plain.size(), a.size());
+  for (const auto& [name, col] : plain) {
+    if (name == "coverage") continue;
+    EXPECT_EQ(a[name].size(), col.size()) << name;
+    for (size_t i = 0; i < col.size() && i < a[name].size(); ++i)
+      if (!(std::isnan(col[i]) && std::isnan(a[name][i]))) {
+        EXPECT_EQ(a[name][i], col[i]) << name << " row " << i;
+        if (a[name][i] != col[i]) break;
+      }
+  }
+  EXPECT_GT(a["coverage"].back(), 0.1);
+  EXPECT_FALSE(fs::exists(dir / "plain/map.bt"));
+  EXPECT_TRUE(fs::exists(dir / "mapped/map.bt"));
+  Json s = read_json(dir / "mapped/summary.json");
+  EXPECT_GE(s["planner"]["mapping"]["scans"].get<int>(), 10);
+  EXPECT_GT(s["planner"]["map"]["nodes"].get<int>(), 1000);
+  Json u = read_json(dir / "mapped_unknown/summary.json");
+  EXPECT_GT(u["unknown_faces_mean"].get<double>(), 100.0);
+  auto b = read_csv(dir / "mapped_unknown/timeseries.csv");
+  ASSERT_EQ(a["h_T"].size(), b["h_T"].size());
+  EXPECT_NE(a["h_T"], b["h_T"]);
+}
+
 TEST(Run, AnotherSeedChangesTheDisturbance) {
   TempDir dir;
   Json sc = point_mass_scenario();

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "exploration/synthetic_world.hpp"
+#include "planners/constant_velocity_mapped/constant_velocity_mapped.hpp"
 #include "planners/frontier_explorer/frontier_explorer.hpp"
 #include "planners/frontier_explorer/frontiers.hpp"
 #include "planners/frontier_explorer/octo_map.hpp"
@@ -177,6 +178,56 @@ TEST(Plugin, AdapterPlansSavesAndReports) {
   EXPECT_GE(j["replans"].get<int>(), 1);
   EXPECT_TRUE(j.contains("clusters"));
   EXPECT_LT(fe.diagnostics().size(), 20000u);
+}
+
+// constant_velocity_mapped: constant_velocity's params and command, frontier_explorer's map
+// params and map, read through known() and cell_state(): the scan's origin is free, a cell on
+// the wall it saw is occupied, and space behind the wall is unknown.
+TEST(Plugin, ConstantVelocityMappedCommandsAndMaps) {
+  using cavern::plugins::ConstantVelocityMapped;
+  const auto& t = ConstantVelocityMapped::param_table();
+  auto params = t.parse_text(R"({"velocity_mps": [1, 2, 0], "start_s": 0.2, "resolution_m": 0.2})");
+  EXPECT_THROW(t.parse_text(R"({"insert_policy": "x"})"), ParamError);
+  EXPECT_THROW(t.parse_text(R"({"velocity_mps": [1, 2]})"), ParamError);
+  EXPECT_THROW(t.parse_text(R"({"frontier_neighbours": "faces"})"), ParamError);
+  ConstantVelocityMapped cv(params, nullptr);
+  const auto w = test::box_room({0, 0, 0}, {10, 6, 3});
+  const auto s = make_scan(w, {2, 2, 1.5}, {2, 2, 1.5}, 720);
+  cavern_scan sc = s.scan();
+  cavern_planner_input in{};
+  cavern_planner_output out{};
+  in.t = 0.1;
+  in.new_scan = &sc;
+  cv.plan(in, out);
+  EXPECT_EQ(out.v_des[0], 0.0);  // before start_s
+  in.t = 0.3;
+  in.new_scan = nullptr;
+  cv.plan(in, out);
+  EXPECT_EQ(out.v_des[0], 1.0);
+  EXPECT_EQ(out.v_des[1], 2.0);
+  EXPECT_EQ(out.done, 0);
+  // the scan's return nearest (10, 2, 1.5), on the wall x = 10: its cell holds a hit
+  size_t best = 0;
+  for (size_t i = 0; i < sc.count; ++i)
+    if (std::hypot(sc.points[3 * i] - 10, sc.points[3 * i + 1] - 2, sc.points[3 * i + 2] - 1.5) <
+        std::hypot(sc.points[3 * best] - 10, sc.points[3 * best + 1] - 2,
+                   sc.points[3 * best + 2] - 1.5))
+      best = i;
+  ASSERT_LT(std::hypot(sc.points[3 * best] - 10, sc.points[3 * best + 1] - 2), 0.2);
+  const double pts[9] = {2, 2, 1.5, sc.points[3 * best], sc.points[3 * best + 1],
+                         sc.points[3 * best + 2], 12, 2, 1.5};
+  uint8_t k[3] = {9, 9, 9}, c[3] = {9, 9, 9};
+  cv.known(pts, 3, k);
+  cv.cell_state(pts, 3, c);
+  EXPECT_EQ(k[0], 1);
+  EXPECT_EQ(k[1], 1);
+  EXPECT_EQ(k[2], 0);
+  EXPECT_EQ(c[0], CAVERN_CELL_FREE);
+  EXPECT_EQ(c[1], CAVERN_CELL_OCCUPIED);
+  EXPECT_EQ(c[2], CAVERN_CELL_UNKNOWN);
+  auto j = nlohmann::json::parse(cv.diagnostics());
+  EXPECT_EQ(j["mapping"]["scans"], 1);
+  EXPECT_GT(j["map"]["nodes"].get<int>(), 100);
 }
 
 }  // namespace

@@ -1,0 +1,100 @@
+// Planner plugin `constant_velocity_mapped`: constant_velocity's command, and an OctoMap of
+// every LIDAR scan (frontier_explorer's mapper, octo_map.hpp), which the planner ABI's
+// known(), cell_state() and save_map() expose. It gives a scenario that flies a fixed command
+// (the safety scenarios) a map, so that sensors.obstacles.unknown can show the filters the
+// space not sensed yet and the map's walls (their `occupied` option) there too.
+//
+// Params (all optional): constant_velocity's (velocity_mps, yaw_rate_dps, start_s, stop_s)
+// and frontier_explorer's map params (resolution_m, insert_max_range_m, miss_range_m,
+// insert_policy, prob_hit, prob_miss; map_params.hpp), with the same defaults.
+// diagnostics(): {"map": {"resolution_m","nodes","memory_bytes"},
+//                 "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","ms_per_scan"}}.
+// Never reports done.
+#ifndef CAVERN_PLUGINS_CONSTANT_VELOCITY_MAPPED_HPP
+#define CAVERN_PLUGINS_CONSTANT_VELOCITY_MAPPED_HPP
+
+#include <cavern/sdk.hpp>
+#include <string>
+
+#include "planners/constant_velocity/constant_velocity.hpp"
+#include "planners/frontier_explorer/map_params.hpp"
+
+namespace cavern::plugins {
+
+class ConstantVelocityMapped {
+ public:
+  struct Params {
+    std::vector<double> velocity_mps{0, 0, 0};
+    double yaw_rate_dps = 0;
+    double start_s = 0;
+    double stop_s = -1;
+    double resolution_m = 0.2;
+    double insert_max_range_m = 20.0;
+    double miss_range_m = 10.0;
+    std::string insert_policy = "dedup";
+    double prob_hit = 0.7;
+    double prob_miss = 0.4;
+  };
+  static const ParamTable<Params>& param_table() {
+    static const ParamTable<Params> t = [] {
+      auto e = ConstantVelocity::param_entries<Params>();
+      const auto m = explore::map_param_entries<Params>();
+      e.insert(e.end(), m.begin(), m.end());
+      return ParamTable<Params>(std::move(e));
+    }();
+    return t;
+  }
+  ConstantVelocityMapped(const Params& p, const cavern_host* host)
+      : command_(command_params(p), host), map_(explore::map_params(p)), policy_(p.insert_policy) {}
+
+  void plan(const cavern_planner_input& in, cavern_planner_output& out) {
+    if (in.new_scan) {
+      const explore::InsertStats st = map_.insert(*in.new_scan);
+      map_.take_changed();  // no frontier tracker here: drop the change list
+      ++scans_;
+      rays_in_ += st.points + st.misses;
+      rays_traced_ += st.rays;
+      cpu_s_ += st.cpu_s;
+    }
+    command_.plan(in, out);
+  }
+  void known(const double* pts, size_t n, uint8_t* out) const { map_.known(pts, n, out); }
+  void cell_state(const double* pts, size_t n, uint8_t* out) const {
+    map_.cell_state(pts, n, out);
+  }
+  void save_map(const std::string& path) const { map_.save(path); }
+  std::string diagnostics() const {
+    const Json j = {{"map",
+                     {{"resolution_m", map_.resolution()},
+                      {"nodes", map_.num_nodes()},
+                      {"memory_bytes", map_.memory_bytes()}}},
+                    {"mapping",
+                     {{"policy", policy_},
+                      {"scans", scans_},
+                      {"rays_in", rays_in_},
+                      {"rays_traced", rays_traced_},
+                      {"cpu_s", cpu_s_},
+                      {"ms_per_scan", scans_ > 0 ? 1e3 * cpu_s_ / static_cast<double>(scans_)
+                                                 : 0.0}}}};
+    return j.dump();
+  }
+
+ private:
+  static ConstantVelocity::Params command_params(const Params& p) {
+    ConstantVelocity::Params c;
+    c.velocity_mps = p.velocity_mps;
+    c.yaw_rate_dps = p.yaw_rate_dps;
+    c.start_s = p.start_s;
+    c.stop_s = p.stop_s;
+    return c;
+  }
+  ConstantVelocity command_;
+  explore::OctoMapper map_;
+  std::string policy_;
+  size_t scans_ = 0, rays_in_ = 0, rays_traced_ = 0;
+  double cpu_s_ = 0;
+};
+
+}  // namespace cavern::plugins
+
+#endif
