@@ -225,6 +225,14 @@ ParamEntry<T> required(ParamEntry<T> e) {
 }
 
 // A params struct's table: parse, check, document, round-trip.
+// A member pointer of a base class as one of the derived class P, for the entries of params
+// that several plugins' Params structs share through a common base:
+// number("gain", member_of<P>(&Base::gain), ...).
+template <class P, class B, class M>
+constexpr M P::*member_of(M B::*m) {
+  return static_cast<M P::*>(m);
+}
+
 template <class T>
 class ParamTable {
  public:

@@ -22,15 +22,17 @@ class ConstantVelocity {
     double start_s = 0;
     double stop_s = -1;
   };
-  // The entries for any Params struct with these members (constant_velocity_mapped adds a map).
+  // The entries for Params or a struct derived from it (constant_velocity_mapped adds a map).
   template <class P>
   static std::vector<ParamEntry<P>> param_entries() {
-    return {vector("velocity_mps", &P::velocity_mps, "m/s", "commanded velocity (world)", 3,
-                   between(-50, 50)),
-            number("yaw_rate_dps", &P::yaw_rate_dps, "deg/s", "commanded yaw rate",
-                   between(-720, 720)),
-            number("start_s", &P::start_s, "s", "hover before this time", non_negative()),
-            number("stop_s", &P::stop_s, "s", "hover after this time (< 0: never)")};
+    return {vector("velocity_mps", member_of<P>(&Params::velocity_mps), "m/s",
+                   "commanded velocity (world)", 3, between(-50, 50)),
+            number("yaw_rate_dps", member_of<P>(&Params::yaw_rate_dps), "deg/s",
+                   "commanded yaw rate", between(-720, 720)),
+            number("start_s", member_of<P>(&Params::start_s), "s", "hover before this time",
+                   non_negative()),
+            number("stop_s", member_of<P>(&Params::stop_s), "s",
+                   "hover after this time (< 0: never)")};
   }
   static const ParamTable<Params>& param_table() {
     static const ParamTable<Params> t(param_entries<Params>());

@@ -23,18 +23,7 @@ namespace cavern::plugins {
 
 class ConstantVelocityMapped {
  public:
-  struct Params {
-    std::vector<double> velocity_mps{0, 0, 0};
-    double yaw_rate_dps = 0;
-    double start_s = 0;
-    double stop_s = -1;
-    double resolution_m = 0.2;
-    double insert_max_range_m = 20.0;
-    double miss_range_m = 10.0;
-    std::string insert_policy = "dedup";
-    double prob_hit = 0.7;
-    double prob_miss = 0.4;
-  };
+  struct Params : ConstantVelocity::Params, explore::MapParams {};
   static const ParamTable<Params>& param_table() {
     static const ParamTable<Params> t = [] {
       auto e = ConstantVelocity::param_entries<Params>();
@@ -45,7 +34,7 @@ class ConstantVelocityMapped {
     return t;
   }
   ConstantVelocityMapped(const Params& p, const cavern_host* host)
-      : command_(command_params(p), host), map_(explore::map_params(p)), policy_(p.insert_policy) {}
+      : command_(p, host), map_(p), policy_(p.policy) {}
 
   void plan(const cavern_planner_input& in, cavern_planner_output& out) {
     if (in.new_scan) {
@@ -80,14 +69,6 @@ class ConstantVelocityMapped {
   }
 
  private:
-  static ConstantVelocity::Params command_params(const Params& p) {
-    ConstantVelocity::Params c;
-    c.velocity_mps = p.velocity_mps;
-    c.yaw_rate_dps = p.yaw_rate_dps;
-    c.start_s = p.start_s;
-    c.stop_s = p.stop_s;
-    return c;
-  }
   ConstantVelocity command_;
   explore::OctoMapper map_;
   std::string policy_;

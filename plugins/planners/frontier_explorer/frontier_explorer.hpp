@@ -99,13 +99,10 @@ namespace cavern::plugins {
 
 class FrontierExplorer {
  public:
-  struct Params {
-    double resolution_m = 0.2;
-    double insert_max_range_m = 20.0;
-    double miss_range_m = 10.0;
-    std::string insert_policy = "dedup";
-    double prob_hit = 0.7;
-    double prob_miss = 0.4;
+  struct Params : explore::MapParams {  // the map params (map_params.hpp), then the planner's
+    // A constructor, so that Params{} is not an aggregate with a base (g++ 12 then reports
+    // the base's std::string as maybe-uninitialized).
+    Params() = default;
     double clearance_margin_m = 0.2;
     double tight_clearance_margin_m = 0.0;
     double tight_cost = 3.0;

@@ -1,6 +1,6 @@
 // The OctoMap params of the planners that own a map (frontier_explorer,
-// constant_velocity_mapped), declared once: their param-table entries for any Params struct
-// with these members, and the MapParams they give.
+// constant_velocity_mapped), declared once: their Params structs derive from MapParams and
+// take these param-table entries.
 //   resolution_m          [m]    > 0, default 0.2: OctoMap leaf size
 //   insert_max_range_m    [m]    >= 0, default 20: longer returns carve free space up to this
 //   miss_range_m          [m]    >= 0, default 10: rays without return carve free space this far
@@ -16,36 +16,25 @@
 
 namespace cavern::explore {
 
+// P derives from MapParams; the key of MapParams::policy is "insert_policy".
 template <class P>
 std::vector<ParamEntry<P>> map_param_entries() {
-  return {number("resolution_m", &P::resolution_m, "m", "OctoMap leaf size",
+  return {number("resolution_m", member_of<P>(&MapParams::resolution_m), "m", "OctoMap leaf size",
                  Range{0.02, 2, false, false}),
-          number("insert_max_range_m", &P::insert_max_range_m, "m",
+          number("insert_max_range_m", member_of<P>(&MapParams::insert_max_range_m), "m",
                  "returns beyond carve free space up to this range only (0 = no limit)",
                  non_negative()),
-          number("miss_range_m", &P::miss_range_m, "m",
+          number("miss_range_m", member_of<P>(&MapParams::miss_range_m), "m",
                  "rays without return carve free space this far (dedup/early; 0 = ignore)",
                  non_negative()),
-          string("insert_policy", &P::insert_policy,
+          string("insert_policy", member_of<P>(&MapParams::policy),
                  "full = insertPointCloud of the whole scan; dedup = one ray per endpoint voxel; "
                  "early = dedup with rays stopped at cells already traced",
                  {"full", "dedup", "early"}),
-          number("prob_hit", &P::prob_hit, "", "OctoMap hit probability",
+          number("prob_hit", member_of<P>(&MapParams::prob_hit), "", "OctoMap hit probability",
                  Range{0.5, 1, true, true}),
-          number("prob_miss", &P::prob_miss, "", "OctoMap miss probability",
+          number("prob_miss", member_of<P>(&MapParams::prob_miss), "", "OctoMap miss probability",
                  Range{0, 0.5, true, true})};
-}
-
-template <class P>
-MapParams map_params(const P& p) {
-  MapParams m;
-  m.resolution_m = p.resolution_m;
-  m.insert_max_range_m = p.insert_max_range_m;
-  m.miss_range_m = p.miss_range_m;
-  m.policy = p.insert_policy;
-  m.prob_hit = p.prob_hit;
-  m.prob_miss = p.prob_miss;
-  return m;
 }
 
 }  // namespace cavern::explore

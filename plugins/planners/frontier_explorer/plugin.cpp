@@ -83,7 +83,7 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
 
 explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double collision_radius_m) {
   explore::ExplorerParams e;
-  e.map = explore::map_params(p);
+  e.map = p;
   e.collision_radius_m = collision_radius_m;
   e.clearance_margin_m = p.clearance_margin_m;
   e.tight_clearance_margin_m = p.tight_clearance_margin_m;
