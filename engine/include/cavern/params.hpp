@@ -224,7 +224,6 @@ ParamEntry<T> required(ParamEntry<T> e) {
   return e;
 }
 
-// A params struct's table: parse, check, document, round-trip.
 // A member pointer of a base class as one of the derived class P, for the entries of params
 // that several plugins' Params structs share through a common base:
 // number("gain", member_of<P>(&Base::gain), ...).
@@ -233,6 +232,7 @@ constexpr M P::*member_of(M B::*m) {
   return static_cast<M P::*>(m);
 }
 
+// A params struct's table: parse, check, document, round-trip.
 template <class T>
 class ParamTable {
  public:
