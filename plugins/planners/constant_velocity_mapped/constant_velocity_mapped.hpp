@@ -8,7 +8,8 @@
 // and frontier_explorer's map params (resolution_m, insert_max_range_m, miss_range_m,
 // insert_policy, prob_hit, prob_miss; map_params.hpp), with the same defaults.
 // diagnostics(): {"map": {"resolution_m","nodes","memory_bytes"},
-//                 "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","ms_per_scan"}}.
+//                 "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","ms_per_scan",
+//                             "max_ms_per_scan"}} (map_tally.hpp).
 // Never reports done.
 #ifndef CAVERN_PLUGINS_CONSTANT_VELOCITY_MAPPED_HPP
 #define CAVERN_PLUGINS_CONSTANT_VELOCITY_MAPPED_HPP
@@ -18,6 +19,7 @@
 
 #include "planners/constant_velocity/constant_velocity.hpp"
 #include "planners/frontier_explorer/map_params.hpp"
+#include "planners/frontier_explorer/map_tally.hpp"
 
 namespace cavern::plugins {
 
@@ -33,17 +35,12 @@ class ConstantVelocityMapped {
     }();
     return t;
   }
-  ConstantVelocityMapped(const Params& p, const cavern_host* host)
-      : command_(p, host), map_(p), policy_(p.policy) {}
+  ConstantVelocityMapped(const Params& p, const cavern_host* host) : command_(p, host), map_(p) {}
 
   void plan(const cavern_planner_input& in, cavern_planner_output& out) {
     if (in.new_scan) {
-      const explore::InsertStats st = map_.insert(*in.new_scan);
+      tally_.add(map_.insert(*in.new_scan));
       map_.take_changed();  // no frontier tracker here: drop the change list
-      ++scans_;
-      rays_in_ += st.points + st.misses;
-      rays_traced_ += st.rays;
-      cpu_s_ += st.cpu_s;
     }
     command_.plan(in, out);
   }
@@ -53,27 +50,15 @@ class ConstantVelocityMapped {
   }
   void save_map(const std::string& path) const { map_.save(path); }
   std::string diagnostics() const {
-    const Json j = {{"map",
-                     {{"resolution_m", map_.resolution()},
-                      {"nodes", map_.num_nodes()},
-                      {"memory_bytes", map_.memory_bytes()}}},
-                    {"mapping",
-                     {{"policy", policy_},
-                      {"scans", scans_},
-                      {"rays_in", rays_in_},
-                      {"rays_traced", rays_traced_},
-                      {"cpu_s", cpu_s_},
-                      {"ms_per_scan", scans_ > 0 ? 1e3 * cpu_s_ / static_cast<double>(scans_)
-                                                 : 0.0}}}};
+    Json j = Json::object();
+    tally_.diagnostics(map_, j);
     return j.dump();
   }
 
  private:
   ConstantVelocity command_;
   explore::OctoMapper map_;
-  std::string policy_;
-  size_t scans_ = 0, rays_in_ = 0, rays_traced_ = 0;
-  double cpu_s_ = 0;
+  explore::MapTally tally_;
 };
 
 }  // namespace cavern::plugins

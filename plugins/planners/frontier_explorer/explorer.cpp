@@ -141,7 +141,7 @@ bool Explorer::replan(double t, const Vec3& pos) {
     const bool none_left = !trapped && failed == ranked.size();
     if (!none_left)
       failures_ = 0;
-    else if (scans_ >= static_cast<size_t>(p_.min_scans_before_done) &&
+    else if (tally_.scans >= static_cast<size_t>(p_.min_scans_before_done) &&
              ++failures_ >= p_.done_after_failures)
       done_ = true;
   }
@@ -170,10 +170,7 @@ bool Explorer::stalled(double t) {
 Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan* scan) {
   Command cmd;
   if (scan) {
-    InsertStats st = map_->insert(*scan);
-    ++scans_;
-    rays_ += st.rays;
-    points_ += st.points + st.misses;
+    const InsertStats st = map_->insert(*scan);
     const double c0 = thread_cpu_s();
     std::vector<GridKey> occ;
     std::vector<GridKey> changed = map_->take_changed(&occ);
@@ -184,8 +181,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
       blocked_ = true;
     const double c1 = thread_cpu_s();
     frontier_cpu_s_ += c1 - c0;
-    map_cpu_s_ += st.cpu_s + (c1 - c0);
-    map_cpu_max_s_ = std::max(map_cpu_max_s_, st.cpu_s + (c1 - c0));
+    tally_.add(st, c1 - c0);
   }
   if (done_) {
     cmd.done = true;
@@ -193,7 +189,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
   }
   ReplanReason why = ReplanReason::None;
   if (!has_path_) {
-    if (scans_ > 0 && t - last_attempt_t_ >= p_.retry_s)
+    if (tally_.scans > 0 && t - last_attempt_t_ >= p_.retry_s)
       why = replans_ == 0 ? ReplanReason::Initial : ReplanReason::Retry;
   } else {
     if (!tracker_.empty()) tracker_.update(pos, p_.carrot_distance_m, 6.0, p_.carrot_max_chord_m);
@@ -257,7 +253,6 @@ std::string Explorer::diagnostics_json() const {
   for (const auto& c : last_clusters_) clusters.push_back({{"c", v3(c.centroid)}, {"n", c.size}});
   json reasons = json::object();
   for (int r = 1; r < kReplanReasons; ++r) reasons[to_string(static_cast<ReplanReason>(r))] = reason_count_[r];
-  const double ns = static_cast<double>(std::max<size_t>(scans_, 1));
   const double nr = static_cast<double>(std::max<size_t>(replans_, 1));
   json j{{"done", done_},
          {"path", path},
@@ -275,25 +270,14 @@ std::string Explorer::diagnostics_json() const {
            {"stalled", blacklist_why_[kStalled]}}},
          {"replans", replans_},
          {"replan_reasons", reasons},
-         {"map",
-          {{"resolution_m", map_->resolution()},
-           {"nodes", map_->num_nodes()},
-           {"memory_bytes", map_->memory_bytes()}}},
-         {"mapping",
-          {{"policy", p_.map.policy},
-           {"scans", scans_},
-           {"rays_in", points_},
-           {"rays_traced", rays_},
-           {"cpu_s", map_cpu_s_},
-           {"frontier_cpu_s", frontier_cpu_s_},
-           {"ms_per_scan", 1e3 * map_cpu_s_ / ns},
-           {"max_ms_per_scan", 1e3 * map_cpu_max_s_}}},
          {"planning",
           {{"cpu_s", plan_cpu_s_},
            {"ms_per_replan", 1e3 * plan_cpu_s_ / nr},
            {"max_ms_per_replan", 1e3 * plan_cpu_max_s_},
            {"astar_calls", astar_calls_},
            {"astar_expansions", astar_expansions_}}}};
+  tally_.diagnostics(*map_, j);
+  j["mapping"]["frontier_cpu_s"] = frontier_cpu_s_;
   return j.dump();
 }
 

@@ -31,6 +31,7 @@
 
 #include "planners/frontier_explorer/astar.hpp"
 #include "planners/frontier_explorer/frontiers.hpp"
+#include "planners/frontier_explorer/map_tally.hpp"
 #include "planners/frontier_explorer/octo_map.hpp"
 #include "planners/frontier_explorer/spline.hpp"
 
@@ -107,9 +108,9 @@ class Explorer {
   size_t replans() const { return replans_; }
   size_t replans_for(ReplanReason r) const { return reason_count_[static_cast<int>(r)]; }
   bool done() const { return done_; }
-  double mapping_cpu_s() const { return map_cpu_s_; }
+  double mapping_cpu_s() const { return tally_.cpu_s; }
   double planning_cpu_s() const { return plan_cpu_s_; }
-  size_t scans() const { return scans_; }
+  size_t scans() const { return tally_.scans; }
   std::string diagnostics_json() const;
 
  private:
@@ -137,10 +138,11 @@ class Explorer {
   double stall_best_m_ = 0, stall_t0_ = 0;
   bool stall_watching_ = false;
   int failures_ = 0;
-  size_t scans_ = 0, replans_ = 0, reason_count_[kReplanReasons] = {};
-  double map_cpu_s_ = 0, map_cpu_max_s_ = 0, plan_cpu_s_ = 0, plan_cpu_max_s_ = 0;
+  size_t replans_ = 0, reason_count_[kReplanReasons] = {};
+  MapTally tally_;  // scans inserted, rays, mapping CPU (insertion + frontier update)
+  double plan_cpu_s_ = 0, plan_cpu_max_s_ = 0;
   double frontier_cpu_s_ = 0;
-  size_t rays_ = 0, points_ = 0, astar_calls_ = 0, astar_expansions_ = 0;
+  size_t astar_calls_ = 0, astar_expansions_ = 0;
   // why targets were given up: no traversable cell near it, A* found none, A* ran out of
   // expansions, reached and still a frontier, no progress towards it for stall_s
   enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled };
