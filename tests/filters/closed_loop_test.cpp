@@ -1,8 +1,13 @@
 // Small closed loops: quadrotor16 commanded at 5 m/s straight at a wall (the cloud is the
 // sampled plane x = 12 m). The backup filter stops it, passthrough does not; the sound mode
-// never ends a tick with h_T < 0. Truth = the plant state (no estimate noise here), the
-// prediction model = the plant.
+// never ends a tick with h_T < 0 on that fixed cloud, and with its reserve not either when
+// each scan re-draws the wall's range noise. Truth = the plant state (no estimate noise
+// here), the prediction model = the plant.
 #include <gtest/gtest.h>
+
+#include <cstdint>
+#include <optional>
+#include <vector>
 
 #include "filter_test_util.hpp"
 #include "filters/backup/backup_filter.hpp"
@@ -27,13 +32,35 @@ struct RunStats {
   int ticks_negative = 0;
 };
 
+// The wall as a LIDAR scan would give it: each point moved along x by a Gaussian range
+// noise of standard deviation sigma, drawn afresh for each scan (Box-Muller on a hash of
+// the scan and point index, so the same on every platform).
+std::vector<double> noisy_wall(double sigma, int scan) {
+  std::vector<double> p = Cloud::wall_x(kWallX, 0, 1.5, 3.0, 0.15).points();
+  auto uniform = [](uint64_t h) {  // (0, 1]
+    h = (h ^ (h >> 33)) * 0xff51afd7ed558ccdULL;
+    h = (h ^ (h >> 33)) * 0xc4ceb9fe1a85ec53ULL;
+    h ^= h >> 33;
+    return (static_cast<double>(h >> 11) + 1.0) * 0x1.0p-53;
+  };
+  for (size_t i = 0; i < p.size(); i += 3) {
+    const uint64_t key = (static_cast<uint64_t>(scan) << 32) ^ (2 * i);
+    const double u1 = uniform(key), u2 = uniform(key + 1);
+    p[i] += sigma * std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+  }
+  return p;
+}
+
 // Flies from hover at (x0, 0, 1.5) under the command (vx_in, 0, 0) through the filter, with
 // force_x N along +x (towards the wall) until force_until and force_after N from then on.
+// With range_noise > 0 the wall is re-drawn every 0.1 s (noisy_wall).
 template <class Filter>
 RunStats fly(Filter& filter, QuadOwned& q, double seconds, double force_x = 0.0,
              double force_until = 1e9, double x0 = 0.0, double vx_in = 5.0,
-             double force_after = 0.0) {
-  Cloud wall = Cloud::wall_x(kWallX, 0, 1.5, 3.0, 0.15);
+             double force_after = 0.0, double range_noise = 0.0) {
+  const Cloud wall = Cloud::wall_x(kWallX, 0, 1.5, 3.0, 0.15);
+  std::optional<Cloud> noisy;
+  const Cloud* cloud = &wall;
   Plant plant(vehicle_ref(q), 0.001, 0.01);
   const double p0[3] = {x0, 0, 1.5};
   q.model().hover_state(p0, 0.0, plant.x().data());
@@ -42,9 +69,13 @@ RunStats fly(Filter& filter, QuadOwned& q, double seconds, double force_x = 0.0,
   const int ticks = static_cast<int>(seconds / 0.01);
   std::vector<cavern_traj_sample> traj(64);
   for (int k = 0; k < ticks; ++k) {
+    if (range_noise > 0 && k % 10 == 0) {  // (a Cloud's ABI view points at it: in place)
+      noisy.emplace(noisy_wall(range_noise, k / 10));
+      cloud = &*noisy;
+    }
     auto& x = plant.x();
     cavern_filter_input in{k * 0.01, x.data(), static_cast<uint32_t>(x.size()), v_in,
-                             wall.abi()};
+                           cloud->abi()};
     cavern_filter_output out = fresh_output(&traj);
     filter.filter(in, out);
     if (std::isfinite(out.h_T)) {
@@ -207,6 +238,35 @@ TEST(ClosedLoop, SoundModeNeverEndsATickWithNegativeBarrier) {
   EXPECT_EQ(negative[0], 0);
   EXPECT_EQ(negative[1], 0);
   EXPECT_GT(negative[2], 10);  // measured 41 of 800 (min h_T -0.025 m)
+}
+
+// Each scan draws the wall's range noise afresh, so a new scan can bring a point nearer than
+// any the committed certificate was checked against: a certificate holds for the cloud it
+// was checked on. sound_tolerance_m is the reserve that absorbs the change. The scenarios'
+// 3 cm Gaussian range noise: with the default 1 cm reserve ticks end with h_T < 0; with 10 cm
+// none does (on the scenarios: README, session 19).
+TEST(ClosedLoop, SoundToleranceAbsorbsTheRangeNoiseOfNewScans) {
+  int negative[2] = {0, 0};
+  const double tol[2] = {0.01, 0.1};
+  for (int c = 0; c < 2; ++c) {
+    QuadOwned q;
+    StopHoverOwned bk;
+    filters::BackupParams p;
+    p.mode = "sound";
+    p.robust = true;
+    p.sound_tolerance_m = tol[c];
+    filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+    const auto st = fly(f, q, 8.0, 0.0, 1e9, 0.0, 5.0, 0.0, 0.03);
+    std::printf(
+        "backup sound robust, reserve %.2f m, range noise 0.03 m: min clearance %.3f m, "
+        "max speed %.2f, min h_T %.4f, ticks with h_T<0: %d\n",
+        tol[c], st.min_clearance, st.max_speed, st.min_h_T, st.ticks_negative);
+    negative[c] = st.ticks_negative;
+    EXPECT_FALSE(st.collided);
+    EXPECT_GT(st.max_speed, 0.5);
+  }
+  EXPECT_GT(negative[0], 0);   // measured 207 of 800 ticks (min h_T -0.034 m)
+  EXPECT_EQ(negative[1], 0);   // min h_T +0.057 m
 }
 
 // horizon_end = "settled": the trajectory ends once the nominal has settled in S_b. From

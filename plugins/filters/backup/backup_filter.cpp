@@ -33,7 +33,9 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
         integer("bisection_steps", &P::bisection_steps, "", "sound: halvings of lambda",
                 between(0, 30)),
         number("sound_tolerance_m", &P::sound_tolerance_m, "m",
-               "sound: accepted trajectories have h_T >= this", non_negative()),
+               "sound: accepted trajectories have h_T >= this (the reserve against what new "
+               "scans bring, e.g. range noise)",
+               non_negative()),
         string("sound_fallback", &P::sound_fallback,
                "sound, when even lambda = 0 is rejected: committed (follow the tail of the "
                "last accepted trajectory while it is the better certificate) or backup (the "

@@ -72,6 +72,14 @@
 // the tail's: the certificate of the trajectory being flown. Once the tail has been flown to
 // its end (T after the commit) only the fresh candidates are left. "backup" is the
 // uncommitted variant: the pure backup from x_hat, h_T the fresh lambda = 0 candidate's.
+// A certificate holds for the cloud it was checked on. A new scan's range noise brings
+// points nearer than the old ones (3 cm Gaussian: up to 4 cm in
+// ClosedLoop.SoundToleranceAbsorbsTheRangeNoiseOfNewScans), so sound_tolerance_m is also
+// the reserve against it: 0.1 m removes those ticks there and on narrow_gap (README,
+// session 19). Two causes are left that no reserve removes in general: a surface not
+// sensed before (the floor, as the fan tilts) inside the tube, and the committed tail
+// flown to its end while the vehicle, inside the tube, still drifts (S_b is not invariant
+// under the bounded force for the open-loop tube).
 // The tail is valid only if the plant got the committed command: the filter must be the
 // last of the chain to change v_safe (a later geofence breaks it).
 //
@@ -90,6 +98,7 @@
 //  interval_substeps      -     3        robust: enclosure steps per step_s (interval_flow.hpp)
 //  bisection_steps        -     6        sound: halvings of lambda
 //  sound_tolerance_m      m     0.01     sound: accepted trajectories have h_T >= this
+//                                        (the reserve against new scans, see above)
 //  sound_fallback         -     "committed" sound, when lambda = 0 is rejected: "committed"
 //                                        (the committed tail, see above) | "backup"
 //  robust_backup_set      -     "nominal" robust: "nominal" | "box", how h_b(phi_T) is checked
