@@ -32,11 +32,11 @@ struct RunStats {
   int ticks_negative = 0;
 };
 
-// The wall as a LIDAR scan would give it: each point moved along x by a Gaussian range
+// The wall's points as a LIDAR scan would give them: each moved along x by a Gaussian range
 // noise of standard deviation sigma, drawn afresh for each scan (Box-Muller on a hash of
 // the scan and point index, so the same on every platform).
-std::vector<double> noisy_wall(double sigma, int scan) {
-  std::vector<double> p = Cloud::wall_x(kWallX, 0, 1.5, 3.0, 0.15).points();
+std::vector<double> noisy_wall(const Cloud& wall, double sigma, int scan) {
+  std::vector<double> p = wall.points();
   auto uniform = [](uint64_t h) {  // (0, 1]
     h = (h ^ (h >> 33)) * 0xff51afd7ed558ccdULL;
     h = (h ^ (h >> 33)) * 0xc4ceb9fe1a85ec53ULL;
@@ -70,7 +70,7 @@ RunStats fly(Filter& filter, QuadOwned& q, double seconds, double force_x = 0.0,
   std::vector<cavern_traj_sample> traj(64);
   for (int k = 0; k < ticks; ++k) {
     if (range_noise > 0 && k % 10 == 0) {  // (a Cloud's ABI view points at it: in place)
-      noisy.emplace(noisy_wall(range_noise, k / 10));
+      noisy.emplace(noisy_wall(wall, range_noise, k / 10));
       cloud = &*noisy;
     }
     auto& x = plant.x();

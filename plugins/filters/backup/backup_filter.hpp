@@ -77,7 +77,7 @@
 // ClosedLoop.SoundToleranceAbsorbsTheRangeNoiseOfNewScans), so sound_tolerance_m is also
 // the reserve against it: 0.1 m removes those ticks there and on narrow_gap (README,
 // session 19). Two causes are left that no reserve removes in general: a surface not
-// sensed before (the floor, as the fan tilts) inside the tube, and the committed tail
+// sensed before (floor or ceiling, as the fan tilts) inside the tube, and the committed tail
 // flown to its end while the vehicle, inside the tube, still drifts (S_b is not invariant
 // under the bounded force for the open-loop tube).
 // The tail is valid only if the plant got the committed command: the filter must be the
