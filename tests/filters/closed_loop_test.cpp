@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
-#include <cstring>
 #include <optional>
 #include <vector>
 
@@ -268,64 +267,6 @@ TEST(ClosedLoop, SoundToleranceAbsorbsTheRangeNoiseOfNewScans) {
   }
   EXPECT_GT(negative[0], 0);   // measured 207 of 800 ticks (min h_T -0.034 m)
   EXPECT_EQ(negative[1], 0);   // min h_T +0.057 m
-}
-
-// The sound law only asks of its candidates whether h_T >= the reserve, so a robust flow
-// stops at the first chunk with a segment below it (evaluate's reject_below). On states of
-// a robust sound run at the wall, with range noise, and candidates from the backup to the
-// 5 m/s command: a cut candidate is one the whole flow rejects, with an h_T no lower than the
-// whole flow's; one not cut has the whole flow's h_T bit for bit. Both kinds occur (all the
-// rejected ones were cut here: a segment below the reserve is what rejects them).
-TEST(ClosedLoop, EarlyRejectionKeepsEveryDecisionOfTheWholeFlow) {
-  QuadOwned q;
-  StopHoverOwned bk;
-  filters::BackupParams p;
-  p.mode = "sound";
-  p.robust = true;
-  filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
-  filters::BackupParams pp = p;
-  pp.mode = "paper";
-  filters::BackupFilter probe(pp, quad_predictor(q, bk), kUnc, 0.01);
-  const Cloud wall = Cloud::wall_x(kWallX, 0, 1.5, 3.0, 0.15);
-  Plant plant(vehicle_ref(q), 0.001, 0.01);
-  const double p0[3] = {0, 0, 1.5};
-  q.model().hover_state(p0, 0.0, plant.x().data());
-  const double v_in[4] = {5, 0, 0, 0};
-  int cut = 0, whole = 0, accepted = 0;
-  for (int k = 0; k < 500; ++k) {
-    const Cloud noisy(noisy_wall(wall, 0.03, k / 10));
-    auto& x = plant.x();
-    cavern_filter_input in{k * 0.01, x.data(), static_cast<uint32_t>(x.size()), v_in,
-                           noisy.abi()};
-    cavern_filter_output out = fresh_output();
-    f.filter(in, out);
-    plant.step(out.v_safe);
-    if (k % 10 != 0) continue;
-    double v_b[4], v[4];
-    probe.predictor().backup_velocity(x.data(), v_b);
-    for (const double l : {0.0, 0.3, 0.7, 1.0})
-      for (const double thr : {0.0, 0.01, 0.1, 0.3}) {
-        filters::blend(l, v_in, v_b, v);
-        const auto a = probe.evaluate(x.data(), v, 0.01, noisy.abi(), false, thr);
-        const auto b = probe.evaluate(x.data(), v, 0.01, noisy.abi(), false);
-        ASSERT_FALSE(b.cut);
-        if (a.cut) {
-          ++cut;
-          EXPECT_LT(a.h_T, thr) << k;
-          EXPECT_LT(b.h_T, thr) << k;
-          EXPECT_GE(a.h_T, b.h_T) << k;
-        } else {
-          ++whole;
-          accepted += b.h_T >= thr;
-          EXPECT_EQ(std::memcmp(&a.h_T, &b.h_T, sizeof(double)), 0) << k << " " << a.h_T;
-          EXPECT_EQ(std::memcmp(&a.h_b, &b.h_b, sizeof(double)), 0) << k;
-        }
-      }
-  }
-  std::printf("candidates: %d cut early, %d whole (%d of them accepted)\n", cut, whole,
-              accepted);
-  EXPECT_GT(cut, 50);       // measured 436 of 800
-  EXPECT_GT(accepted, 50);  // all the others: every rejection here was cut
 }
 
 // horizon_end = "settled": the trajectory ends once the nominal has settled in S_b. From

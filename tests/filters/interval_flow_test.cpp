@@ -7,7 +7,6 @@
 
 #include <gtest/gtest.h>
 
-#include <cstring>
 #include <random>
 
 #include "filter_test_util.hpp"
@@ -27,10 +26,14 @@ struct Case {
   int substeps = 4;
 };
 
-// The flow's configuration for the case's bounds around x_hat, horizon T.
-IntervalFlowConfig config_for(const Predictor& pred, const std::vector<double>& x_hat,
-                              double T, const Case& c) {
+// Returns the number of escapes; prints the final position half-widths.
+template <class Owner>
+int run_sampling(Owner& veh, StopHoverOwned& bk, const std::vector<double>& x_hat, double T,
+                 double h, const Case& c, int samples, unsigned seed, double* final_halfwidth) {
+  Predictor pred(VehicleRef(vehicle_ref(veh)), BackupRef(backup_ref(bk)));
   const size_t n = pred.n();
+  NominalTrajectory nom;
+  pred.integrate(x_hat.data(), nullptr, 0.0, T, h, nom);
   IntervalFlowConfig cfg;
   cfg.max_force_n = c.force;
   cfg.substeps = c.substeps;
@@ -55,18 +58,6 @@ IntervalFlowConfig config_for(const Predictor& pred, const std::vector<double>& 
         break;
     }
   }
-  return cfg;
-}
-
-// Returns the number of escapes; prints the final position half-widths.
-template <class Owner>
-int run_sampling(Owner& veh, StopHoverOwned& bk, const std::vector<double>& x_hat, double T,
-                 double h, const Case& c, int samples, unsigned seed, double* final_halfwidth) {
-  Predictor pred(VehicleRef(vehicle_ref(veh)), BackupRef(backup_ref(bk)));
-  const size_t n = pred.n();
-  NominalTrajectory nom;
-  pred.integrate(x_hat.data(), nullptr, 0.0, T, h, nom);
-  const IntervalFlowConfig cfg = config_for(pred, x_hat, T, c);
   IntervalFlow flow;
   filters::integrate_interval(pred, nom, x_hat.data(), cfg, flow);
   EXPECT_TRUE(flow.ok);
@@ -179,49 +170,6 @@ TEST(IntervalFlow, Quadrotor16BrakingWithRotorWidthEncloses) {
   EXPECT_EQ(esc, 0);
   std::printf("quadrotor16 braking, T=1.5 s: final position half-widths %.3f %.3f %.3f m\n", hw[0],
               hw[1], hw[2]);
-}
-
-// The flow in pieces (advance_interval, as the backup filter's early rejection runs it) gives
-// the whole flow's boxes bit for bit, whatever the pieces: the braking case above.
-TEST(IntervalFlow, PiecesGiveTheWholeFlowsBoxesBitForBit) {
-  QuadOwned q;
-  StopHoverOwned bk;
-  Plant plant(vehicle_ref(q), 0.001, 0.01);
-  const double p0[3] = {0, 0, 1.5};
-  q.model().hover_state(p0, 0.0, plant.x().data());
-  const double v[4] = {5, 0, 0, 0};
-  for (int i = 0; i < 250; ++i) plant.step(v);
-  const std::vector<double> x = plant.x();
-  Predictor pred(VehicleRef(vehicle_ref(q)), BackupRef(backup_ref(bk)));
-  NominalTrajectory nom;
-  pred.integrate(x.data(), nullptr, 0.0, 1.5, 0.01, nom);
-  const double deg = M_PI / 180;
-  const IntervalFlowConfig cfg =
-      config_for(pred, x, 1.5, {0.05, 0.05, 0.5 * deg, 1.0 * deg, 1e-3, 1.0, 3});
-  IntervalFlow whole;
-  filters::integrate_interval(pred, nom, x.data(), cfg, whole);
-  ASSERT_TRUE(whole.ok);
-  ASSERT_EQ(whole.steps, nom.steps);
-  auto same_bits = [](const auto& a, const auto& b) {
-    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof a[0]) == 0;
-  };
-  for (const size_t piece : {size_t{1}, size_t{3}, size_t{8}, size_t{64}}) {
-    IntervalFlow p;
-    filters::begin_interval(pred, x.data(), cfg, nom.steps, p);
-    for (size_t k = 0; k < nom.steps; k += piece)
-      ASSERT_TRUE(filters::advance_interval(pred, nom, cfg, k + piece, p)) << piece;
-    EXPECT_FALSE(p.ok);  // not before finish_interval
-    filters::finish_interval(pred, p);
-    ASSERT_TRUE(p.ok) << piece;
-    EXPECT_EQ(p.steps, whole.steps);
-    EXPECT_TRUE(same_bits(p.point_box, whole.point_box)) << piece;
-    EXPECT_TRUE(same_bits(p.seg_box, whole.seg_box)) << piece;
-    EXPECT_TRUE(same_bits(p.final_box, whole.final_box)) << piece;
-    EXPECT_EQ(std::memcmp(&p.h_b_lower, &whole.h_b_lower, sizeof(double)), 0) << piece;
-    EXPECT_EQ(p.dynamics_evals, whole.dynamics_evals);
-    EXPECT_EQ(p.component_evals, whole.component_evals);
-    EXPECT_EQ(p.scalar_steps, whole.scalar_steps);
-  }
 }
 
 TEST(IntervalFlow, Quadrotor16ZeroWidthStillEncloses) {

@@ -193,11 +193,10 @@ void BackupFilter::sampled_tube(const double* x_hat, const double* v_hold, doubl
 
 BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const double* v_hold,
                                                 double t_hold, const cavern_obstacles* obs,
-                                                bool exact_steps, double reject_below) {
+                                                bool exact_steps) {
   const double* d = observe_ ? observer_.force() : nullptr;
   if (!d || (d[0] == 0 && d[1] == 0 && d[2] == 0))
-    return evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, nullptr, scratch_,
-                         reject_below);
+    return evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, nullptr, scratch_);
   // The observed force and none: the lower h_T wins, so the observer never makes a
   // prediction more optimistic than the nominal one (a lagging estimate of a force that has
   // turned since can point away from the wall).
@@ -214,7 +213,7 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
 BackupFilter::Evaluation BackupFilter::evaluate_once(const double* x_hat, const double* v_hold,
                                                      double t_hold, const cavern_obstacles* obs,
                                                      bool exact_steps, const double* force,
-                                                     Work& w, double reject_below) {
+                                                     Work& w) {
   ++flows_;
   const double inflate = pred_.radius() + p_.hard_margin_m;
   const double duration = (v_hold ? t_hold : 0.0) + p_.horizon_s;
@@ -266,20 +265,10 @@ BackupFilter::Evaluation BackupFilter::evaluate_once(const double* x_hat, const 
       }
       icfg_.halfwidth[i] = b;
     }
-    if (sampled_) {
+    if (sampled_)
       sampled_tube(x_hat, v_hold, t_hold, w);
-    } else if (reject_below > -INFINITY && !exact_steps) {
-      const double cut = interval_until_below(x_hat, obs, inflate, reject_below, w);
-      if (cut < reject_below) {
-        ev.ok = true;
-        ev.cut = true;
-        ev.h_min = ev.h_T = cut;
-        w.ev = ev;
-        return ev;
-      }
-    } else {
+    else
       integrate_interval(pred_, w.nom, x_hat, icfg_, w.ivl);
-    }
     ev.ok = w.ivl.ok;
     if (ev.ok) {
       ev.h_min = tube_min(obs, w.ivl, 0, inflate, exact_steps, w.chunks, w.h.data());
@@ -298,40 +287,6 @@ double BackupFilter::with_backup_set(double h_min, double h_b) const {
   return std::min(h_min, hb_term);
 }
 
-double BackupFilter::chunk_barrier(const cavern_obstacles* obs, const IntervalFlow& f, size_t c,
-                                   size_t e, double inflate) const {
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (size_t k = c; k < e; ++k)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], f.seg_box[k * 6 + a]);
-      hi[a] = std::max(hi[a], f.seg_box[k * 6 + 3 + a]);
-    }
-  const double hc = box_barrier(obs, lo, hi, inflate);
-  return std::isnan(hc) ? -INFINITY : hc;  // NaN: always refined
-}
-
-double BackupFilter::interval_until_below(const double* x_hat, const cavern_obstacles* obs,
-                                          double inflate, double reject_below, Work& w) const {
-  // The chunks of tube_min, in time order: a segment below reject_below in a chunk that
-  // tube_min may refine (hull h < 3 delta_m) puts tube_min's minimum below it too.
-  const double enough = 3.0 * p_.delta_m;
-  const size_t steps = w.nom.steps;
-  begin_interval(pred_, x_hat, icfg_, steps, w.ivl);
-  for (size_t c = 0; c < steps; c += kChunk) {
-    const size_t e = std::min(steps, c + kChunk);
-    if (!advance_interval(pred_, w.nom, icfg_, e, w.ivl)) return INFINITY;  // failed: ok false
-    const double hc = chunk_barrier(obs, w.ivl, c, e, inflate);
-    if (hc >= reject_below || hc >= enough) continue;
-    for (size_t k = c; k < e; ++k) {
-      const double hs =
-          box_barrier(obs, &w.ivl.seg_box[k * 6], &w.ivl.seg_box[k * 6 + 3], inflate);
-      if (hs < reject_below) return hs;
-    }
-  }
-  finish_interval(pred_, w.ivl);
-  return INFINITY;
-}
-
 double BackupFilter::tube_min(const cavern_obstacles* obs, const IntervalFlow& f, size_t k0,
                               double inflate, bool exact_steps,
                               std::vector<std::pair<double, size_t>>& chunks, double* h) const {
@@ -339,12 +294,22 @@ double BackupFilter::tube_min(const cavern_obstacles* obs, const IntervalFlow& f
   // each of its segments'. Chunks are visited by increasing hull distance; one that cannot
   // lower the minimum any more is not refined, so the minimum is the same as with every
   // chunk refined. Its per-step values then keep the hull's bound, unless exact_steps asks.
+  constexpr size_t kChunk = 8;
   const size_t steps = f.steps;
   const double enough = 3.0 * p_.delta_m;
   double h_min = INFINITY;
   chunks.clear();
-  for (size_t c = k0; c < steps; c += kChunk)
-    chunks.push_back({chunk_barrier(obs, f, c, std::min(steps, c + kChunk), inflate), c});
+  for (size_t c = k0; c < steps; c += kChunk) {
+    const size_t e = std::min(steps, c + kChunk);
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t k = c; k < e; ++k)
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], f.seg_box[k * 6 + a]);
+        hi[a] = std::max(hi[a], f.seg_box[k * 6 + 3 + a]);
+      }
+    const double hc = box_barrier(obs, lo, hi, inflate);
+    chunks.push_back({std::isnan(hc) ? -INFINITY : hc, c});  // NaN: always refined
+  }
   std::sort(chunks.begin(), chunks.end());
   for (const auto& [hc, c] : chunks) {
     const size_t e = std::min(steps, c + kChunk);
@@ -404,34 +369,30 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   // filter's traj_every and the host's request coincide).
   const bool exact = p_.traj_every > 0 && tick_ % p_.traj_every == 0 && out.traj &&
                      out.traj_capacity > 0;
-  // The sound law reads this h_T only through lambda, which is 0 for any h_T <= 0, so its
-  // flow may stop once h_T < 0 is known; its candidates are only accepted or rejected, except
-  // the lambda = 0 one, whose h_T is reported when nothing is accepted (evaluate: cut).
-  Evaluation ev = evaluate(x, nullptr, 0.0, in.obstacles, exact, sound_ ? 0.0 : -INFINITY);
+  Evaluation ev = evaluate(x, nullptr, 0.0, in.obstacles, exact);
   std::swap(best_, scratch_);
   double lambda = blend_lambda(ev.h_T, p_.delta_m);
 
   if (sound_) {
     double v[4];
-    const double tol = p_.sound_tolerance_m;
-    auto candidate = [&](double l, double reject_below) {
+    auto candidate = [&](double l) {
       blend(l, in.v_in, v_b, v);
-      return evaluate(x, v, control_dt_, in.obstacles, exact, reject_below);
+      return evaluate(x, v, control_dt_, in.obstacles, exact);
     };
-    const bool zero = lambda == 0.0;  // then the first candidate is the lambda = 0 one
-    Evaluation e = candidate(lambda, zero ? -INFINITY : tol);
+    const double tol = p_.sound_tolerance_m;
+    Evaluation e = candidate(lambda);
     if (e.h_T >= tol) {
       std::swap(best_, scratch_);
       ev = e;
     } else {
-      const Evaluation e0 = zero ? e : candidate(0.0, -INFINITY);
+      Evaluation e0 = candidate(0.0);
       std::swap(best_, scratch_);
       ev = e0;
       double lo = 0.0, hi = lambda;
       if (e0.h_T >= tol) {
         for (int i = 0; i < p_.bisection_steps && hi > 0; ++i) {
           const double mid = 0.5 * (lo + hi);
-          Evaluation em = candidate(mid, tol);
+          Evaluation em = candidate(mid);
           if (em.h_T >= tol) {
             lo = mid;
             ev = em;

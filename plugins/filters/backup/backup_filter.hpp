@@ -224,18 +224,11 @@ class BackupFilter {
     double h_min = INFINITY;  // min over the samples / segments of h
     double h_b = -INFINITY;   // h_b of the end state (robust: lower bound)
     bool ok = false;          // false if the interval enclosure failed
-    bool cut = false;         // stopped early: h_T < reject_below is all that is known
   };
   // exact_steps: every per-step barrier value exact (the saved trajectory's h); otherwise
   // only h_min is (steps that cannot lower it keep a lower bound).
-  // reject_below: a caller that only needs to know whether h_T >= reject_below (the sound
-  // law's candidates). Robust with the interval tube and !exact_steps, the flow then stops at
-  // the first chunk of 8 steps with a segment whose h is below it (cut = true; h_T is that
-  // segment's h, an upper bound of the true h_T). The decision is the one the whole flow
-  // would give: every segment of that chunk's h is one tube_min would take. -inf: never.
   Evaluation evaluate(const double* x_hat, const double* v_hold, double t_hold,
-                      const cavern_obstacles* obs, bool exact_steps = true,
-                      double reject_below = -INFINITY);
+                      const cavern_obstacles* obs, bool exact_steps = true);
 
   const Params& params() const { return p_; }
   const Predictor& predictor() const { return pred_; }
@@ -267,16 +260,7 @@ class BackupFilter {
   // evaluate() for one constant force (null = none), into w.
   Evaluation evaluate_once(const double* x_hat, const double* v_hold, double t_hold,
                            const cavern_obstacles* obs, bool exact_steps, const double* force,
-                           Work& w, double reject_below = -INFINITY);
-  // Robust, interval tube: w.ivl enclosed in chunks of kChunk steps; returns the h of the
-  // first segment found below reject_below (the flow stops there), else +inf (the whole flow
-  // is in w.ivl, failed or not).
-  double interval_until_below(const double* x_hat, const cavern_obstacles* obs, double inflate,
-                              double reject_below, Work& w) const;
-  // h of the hull of segment boxes [c, e) of f (a lower bound of each one's; NaN -> -inf).
-  double chunk_barrier(const cavern_obstacles* obs, const IntervalFlow& f, size_t c, size_t e,
-                       double inflate) const;
-  static constexpr size_t kChunk = 8;
+                           Work& w);
   // tube = sampled: fills w.ivl (boxes, h_b over the runs) from the corner runs.
   void sampled_tube(const double* x_hat, const double* v_hold, double t_hold, Work& w) const;
   void write_traj(cavern_filter_output& out) const;

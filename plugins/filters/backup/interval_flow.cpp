@@ -70,9 +70,10 @@ struct Evaluator {
 
 }  // namespace
 
-void begin_interval(const Predictor& pred, const double* x_hat, const IntervalFlowConfig& cfg,
-                    size_t steps, IntervalFlow& out) {
+void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
+                        const double* x_hat, const IntervalFlowConfig& cfg, IntervalFlow& out) {
   const size_t n = pred.n();
+  const size_t steps = nominal.steps;
   out.ok = false;
   out.steps = 0;
   out.point_box.assign((steps + 1) * 6, 0.0);
@@ -80,34 +81,13 @@ void begin_interval(const Predictor& pred, const double* x_hat, const IntervalFl
   out.final_box.assign(n, cavern_interval{0, 0});
   out.h_b_lower = -INFINITY;
   out.h_b_provided = false;
-  out.dynamics_evals = out.component_evals = out.scalar_steps = 0;
-  out.rate_guess.assign(n, cavern_interval{0, 0});
-  out.have_guess = false;
-  out.scalar_known.assign(n, pred.vehicle().has_scalar_component_step() ? -1 : 0);
-  out.failed = false;
-  RoundingGuard guard;
-  for (size_t i = 0; i < n; ++i) {
-    const double w = i < cfg.halfwidth.size() ? cfg.halfwidth[i] : 0.0;
-    out.final_box[i] = to_abi(I(x_hat[i]) + I(-w, w));
-  }
-  for (int a = 0; a < 3; ++a) {
-    out.point_box[a] = out.final_box[a].lo;
-    out.point_box[3 + a] = out.final_box[a].hi;
-  }
-}
-
-bool advance_interval(const Predictor& pred, const NominalTrajectory& nominal,
-                      const IntervalFlowConfig& cfg, size_t k_end, IntervalFlow& out) {
-  if (out.failed) return false;
-  const size_t n = pred.n();
-  k_end = std::min(k_end, nominal.steps);
   const bool second = cfg.second_order_position && pred.position_rate_is_velocity();
+  std::vector<bool> faces = cfg.faces;
+  faces.resize(n, false);
 
-  RoundingGuard guard;  // one per piece of the flow
-  Evaluator f{pred.vehicle(), n, {}, out.dynamics_evals};
-  f.component_evals = out.component_evals;
-  f.scalar_steps = out.scalar_steps;
-  std::copy(out.scalar_known.begin(), out.scalar_known.end(), f.is_scalar);
+  RoundingGuard guard;  // one per flow
+  Evaluator f{pred.vehicle(), n, {}, 0};
+  std::fill_n(f.is_scalar, n, pred.vehicle().has_scalar_component_step() ? -1 : 0);
   const I dbox(-cfg.max_force_n, cfg.max_force_n);
   for (auto& di : f.d) di = to_abi(dbox);
   const int subs = std::max(1, cfg.substeps);
@@ -121,31 +101,32 @@ bool advance_interval(const Predictor& pred, const NominalTrajectory& nominal,
       G[CAVERN_MAX_STATE], Xn[CAVERN_MAX_STATE];
   cavern_interval Ea[CAVERN_MAX_STATE];  // E in ABI form for the face bounds
   for (size_t i = 0; i < n; ++i) {
-    X[i] = from_abi(out.final_box[i]);
-    G[i] = from_abi(out.rate_guess[i]);
+    const double w = i < cfg.halfwidth.size() ? cfg.halfwidth[i] : 0.0;
+    X[i] = I(x_hat[i]) + I(-w, w);
   }
-  bool have_guess = out.have_guess;
-  // Leaves the state where the next piece (or finish_interval) picks it up.
-  auto save = [&](bool ok) {
-    for (size_t i = 0; i < n; ++i) {
-      out.final_box[i] = to_abi(X[i]);
-      out.rate_guess[i] = to_abi(G[i]);
+  auto store_point = [&](size_t k) {
+    for (int a = 0; a < 3; ++a) {
+      out.point_box[k * 6 + a] = X[a].lower();
+      out.point_box[k * 6 + 3 + a] = X[a].upper();
     }
-    out.have_guess = have_guess;
-    std::copy(f.is_scalar, f.is_scalar + n, out.scalar_known.begin());
+  };
+  store_point(0);
+  bool have_guess = false;
+  auto report_evals = [&] {
     out.dynamics_evals = f.evals;
     out.component_evals = f.component_evals;
     out.scalar_steps = f.scalar_steps;
-    out.failed = !ok;
-    return ok;
   };
 
-  for (size_t k = out.steps; k < k_end; ++k) {
+  for (size_t k = 0; k < steps; ++k) {
     const double* u = nominal.input(k);
     double seg_hull[6] = {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY};
     for (int sub = 0; sub < subs; ++sub) {
       if (!have_guess) {
-        if (!f(X, u, G)) return save(false);
+        if (!f(X, u, G)) {
+          report_evals();
+          return;
+        }
         have_guess = true;
       }
       // 1. A priori enclosure.
@@ -174,7 +155,10 @@ bool advance_interval(const Predictor& pred, const NominalTrajectory& nominal,
           }
         }
       }
-      if (!verified || !f(E, u, F)) return save(false);
+      if (!verified || !f(E, u, F)) {
+        report_evals();
+        return;
+      }
       // E is an enclosure of the step; tighten with F = f(E).
       for (size_t i = 0; i < n; ++i) E[i] = meet(E[i], X[i] + h01 * F[i]);
 
@@ -204,7 +188,7 @@ bool advance_interval(const Predictor& pred, const NominalTrajectory& nominal,
       // step and only component i is swapped in and back.
       bool have_ea = false;
       for (size_t i = 0; i < n; ++i) {
-        if (!(i < cfg.faces.size() && cfg.faces[i]) || scalar_done[i]) continue;
+        if (!faces[i] || scalar_done[i]) continue;
         if (!have_ea) {
           for (size_t j = 0; j < n; ++j) Ea[j] = to_abi(E[j]);
           have_ea = true;
@@ -233,29 +217,19 @@ bool advance_interval(const Predictor& pred, const NominalTrajectory& nominal,
       }
     }  // substeps
     for (int a = 0; a < 6; ++a) out.seg_box[k * 6 + a] = seg_hull[a];
-    for (int a = 0; a < 3; ++a) {
-      out.point_box[(k + 1) * 6 + a] = X[a].lower();
-      out.point_box[(k + 1) * 6 + 3 + a] = X[a].upper();
-    }
+    store_point(k + 1);
     out.steps = k + 1;
   }
-  return save(true);
-}
 
-void finish_interval(const Predictor& pred, IntervalFlow& out) {
-  if (out.failed) return;
-  RoundingGuard guard;
-  const cavern_kinematics_interval kin = pred.vehicle().kinematics_interval(out.final_box.data());
+  cavern_interval xa[CAVERN_MAX_STATE];
+  for (size_t i = 0; i < n; ++i) xa[i] = to_abi(X[i]);
+  for (size_t i = 0; i < n; ++i) out.final_box[i] = xa[i];
+  const cavern_kinematics_interval kin = pred.vehicle().kinematics_interval(xa);
   const double hb = pred.backup().backup_set_lower(kin);
   out.h_b_provided = !(hb == -INFINITY);
   out.h_b_lower = hb;
+  report_evals();
   out.ok = true;
-}
-
-void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
-                        const double* x_hat, const IntervalFlowConfig& cfg, IntervalFlow& out) {
-  begin_interval(pred, x_hat, cfg, nominal.steps, out);
-  if (advance_interval(pred, nominal, cfg, nominal.steps, out)) finish_interval(pred, out);
 }
 
 }  // namespace cavern::filters

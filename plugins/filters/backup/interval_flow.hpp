@@ -52,8 +52,7 @@
 //     which the thrust turns into position width; with the hook, 3 enclosure steps per 10 ms
 //     give narrower boxes than 4 did with face bounds (tests/filters/interval_component_test).
 // Every bound is computed with cavern::IntervalRaw (outward rounding) under ONE
-// cavern::RoundingGuard held for the whole flow (or for each piece, advance_interval); this
-// file is compiled with -frounding-math.
+// cavern::RoundingGuard held for the whole flow; this file is compiled with -frounding-math.
 // The vehicle's dynamics_interval must be an inclusion-isotone interval extension of its f
 // (natural interval extensions are). The double obstacle queries (box_distance) happen after
 // the guard is released and are exact up to the double rounding of one distance (~1e-16 m).
@@ -95,38 +94,17 @@ struct IntervalFlow {
   size_t steps = 0;                        // steps enclosed (== nominal.steps when ok)
   std::vector<double> point_box;           // (steps + 1) * 6: position lo[3], hi[3] at t_k
   std::vector<double> seg_box;             // steps * 6: position box over [t_k, t_k+1]
-  std::vector<cavern_interval> final_box;  // n intervals at t_steps (so far, while in pieces)
+  std::vector<cavern_interval> final_box;  // n intervals at t_steps
   double h_b_lower = -INFINITY;            // lower bound of h_b over the final box
   bool h_b_provided = false;               // false if the backup has no interval h_b
   int dynamics_evals = 0;                  // whole-f evaluations (dynamics_interval)
   int component_evals = 0;                 // dynamics_interval_component calls (face bounds)
   int scalar_steps = 0;                    // scalar_component_step results used
-  // Carried between the pieces of a flow (advance_interval).
-  std::vector<cavern_interval> rate_guess;  // f over the last step's enclosure (the next guess)
-  bool have_guess = false;
-  std::vector<signed char> scalar_known;  // per component: -1 unknown, 0 not scalar, 1 scalar
-  bool failed = false;                    // no a priori box was found, or f was not finite
 };
 
-// Encloses the flow around `nominal` (which must start at x_hat): begin_interval, then
-// advance_interval over all steps, then finish_interval.
+// Encloses the flow around `nominal` (which must start at x_hat). Holds one RoundingGuard.
 void integrate_interval(const Predictor& pred, const NominalTrajectory& nominal,
                         const double* x_hat, const IntervalFlowConfig& cfg, IntervalFlow& out);
-
-// The same flow in pieces, for a caller that may stop once a piece is known to be unsafe (the
-// backup filter's rejected candidates). The boxes are bit for bit those of integrate_interval:
-// the pieces only add RoundingGuard changes between steps, none inside one.
-//  - begin_interval: X0 and the point box at t_0, for a nominal trajectory of `steps` steps.
-//  - advance_interval: encloses steps out.steps .. k_end - 1 (k_end is capped at
-//    nominal.steps) under one RoundingGuard; false if the flow failed (then it stays failed
-//    and out.ok stays false).
-//  - finish_interval: after the last step, the lower bound of h_b over the final box and
-//    ok = true (nothing if the flow failed).
-void begin_interval(const Predictor& pred, const double* x_hat, const IntervalFlowConfig& cfg,
-                    size_t steps, IntervalFlow& out);
-bool advance_interval(const Predictor& pred, const NominalTrajectory& nominal,
-                      const IntervalFlowConfig& cfg, size_t k_end, IntervalFlow& out);
-void finish_interval(const Predictor& pred, IntervalFlow& out);
 
 }  // namespace cavern::filters
 
