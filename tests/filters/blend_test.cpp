@@ -109,6 +109,28 @@ TEST(Blend, EndStateOutsideTheBackupSetGivesNegativeBarrier) {
   EXPECT_EQ(out.lambda, 0.0);
 }
 
+// Sound mode with the paper's lambda at 0 (the end state outside S_b, as above): its first
+// candidate is the lambda = 0 one, so nothing accepted costs two flows (the pure backup and
+// that candidate), not three, and the h_T reported is that candidate's.
+TEST(Blend, SoundModeEvaluatesTheLambdaZeroCandidateOnce) {
+  Fixture fx;
+  filters::BackupParams p;
+  p.horizon_s = 0.2;
+  p.mode = "sound";
+  p.sound_fallback = "backup";
+  BackupFilter f(p, fx.pred(), fx.unc, 0.01);
+  const std::vector<double> x = {0, 0, 0, 0, 8, 0};
+  const auto out = run_once(f, 100.0, x);
+  EXPECT_EQ(out.lambda, 0.0);
+  EXPECT_EQ(f.flows_last_tick(), 2);
+  double v_b[4];
+  f.predictor().backup_velocity(x.data(), v_b);
+  const Cloud wall = Cloud::wall_x(100.0, 0, 0, 2.0, 0.1);
+  const double h0 = f.evaluate(x.data(), v_b, 0.01, wall.abi(), false).h_T;
+  EXPECT_LT(h0, 0.0);
+  EXPECT_EQ(out.h_T, h0);
+}
+
 // The nominal barrier minimum with queries skipped by the Lipschitz bound (exact_steps =
 // false, every tick whose trajectory is not written) is bit for bit the minimum over every
 // step's query, and it makes fewer queries. Clouds: random ones, and adversarial ones with

@@ -385,7 +385,9 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
       std::swap(best_, scratch_);
       ev = e;
     } else {
-      Evaluation e0 = candidate(0.0);
+      // With the paper's lambda at 0 (its h_T <= 0) the first candidate was the lambda = 0
+      // one: not evaluated twice (blend_lambda returns +0.0, the same bits as the literal).
+      const Evaluation e0 = lambda == 0.0 ? e : candidate(0.0);
       std::swap(best_, scratch_);
       ev = e0;
       double lo = 0.0, hi = lambda;
