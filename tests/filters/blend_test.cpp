@@ -131,6 +131,43 @@ TEST(Blend, SoundModeEvaluatesTheLambdaZeroCandidateOnce) {
   EXPECT_EQ(out.h_T, h0);
 }
 
+// sound_lambda_start "reserve": Eq. 23 on h_T - sound_tolerance_m, so lambda -> 0 as h_T ->
+// the reserve. Approaching a wall at 3 m/s with a 0.3 m reserve, the paper's lambda (on h_T alone)
+// is rejected where h_T is below the reserve, and bisection evaluates more flows; the
+// reserve's first candidate is accepted there with the lambda of the shifted h_T. It is
+// never above the paper's start, and it never costs more flows.
+TEST(Blend, SoundReserveStartShiftsTheBarrierByTheReserve) {
+  Fixture fx;
+  int fewer = 0;
+  for (double wx = 0.6; wx < 4.0; wx += 0.05) {
+    filters::BackupParams p;
+    p.mode = "sound";
+    p.sound_fallback = "backup";
+    p.sound_tolerance_m = 0.3;
+    BackupFilter paper(p, fx.pred(), fx.unc, 0.01);
+    p.sound_lambda_start = "reserve";
+    BackupFilter reserve(p, fx.pred(), fx.unc, 0.01);
+    const std::vector<double> x = {0, 0, 0, 3, 0, 0};  // at 3 m/s towards the wall
+    const Cloud wall = Cloud::wall_x(wx, 0, 0, 2.0, 0.1);
+    const double h = paper.evaluate(x.data(), nullptr, 0.0, wall.abi()).h_T;
+    run_once(paper, wx, x);
+    const int fa = paper.flows_last_tick();
+    const auto b = run_once(reserve, wx, x);
+    const int fb = reserve.flows_last_tick();
+    EXPECT_LE(b.lambda, filters::blend_lambda(h - 0.3, p.delta_m)) << wx;
+    EXPECT_LE(fb, fa) << wx;
+    if (fb == 2) {  // the first candidate was accepted
+      EXPECT_EQ(b.lambda, filters::blend_lambda(h - 0.3, p.delta_m)) << wx;
+    }
+    if (h < 0.3) {
+      EXPECT_EQ(b.lambda, 0.0) << wx;
+    }
+    if (fb < fa) ++fewer;
+  }
+  std::cout << "walls where the reserve start took fewer flows: " << fewer << " of 68\n";
+  EXPECT_GT(fewer, 3);  // measured 7
+}
+
 // The nominal barrier minimum with queries skipped by the Lipschitz bound (exact_steps =
 // false, every tick whose trajectory is not written) is bit for bit the minimum over every
 // step's query, and it makes fewer queries. Clouds: random ones, and adversarial ones with

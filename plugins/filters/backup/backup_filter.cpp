@@ -41,6 +41,10 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
                "last accepted trajectory while it is the better certificate) or backup (the "
                "backup from x_hat)",
                {"committed", "backup"}),
+        string("sound_lambda_start", &P::sound_lambda_start,
+               "sound: the first candidate and top of the bisection: paper (Eq. 23 on the "
+               "backup's h_T) or reserve (Eq. 23 on h_T - sound_tolerance_m)",
+               {"paper", "reserve"}),
         integer("interval_substeps", &P::interval_substeps, "",
                 "robust: enclosure steps per integration step", between(1, 64)),
         string("robust_backup_set", &P::robust_backup_set,
@@ -367,13 +371,15 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   // The paper's law from the pure backup trajectory.
   // Per-step barrier values are only read when this tick's trajectory is written (when the
   // filter's traj_every and the host's request coincide).
-  const bool exact = p_.traj_every > 0 && tick_ % p_.traj_every == 0 && out.traj &&
-                     out.traj_capacity > 0;
+  const bool exact =
+      p_.traj_every > 0 && tick_ % p_.traj_every == 0 && out.traj && out.traj_capacity > 0;
   Evaluation ev = evaluate(x, nullptr, 0.0, in.obstacles, exact);
   std::swap(best_, scratch_);
   double lambda = blend_lambda(ev.h_T, p_.delta_m);
 
   if (sound_) {
+    if (p_.sound_lambda_start == "reserve")
+      lambda = blend_lambda(ev.h_T - p_.sound_tolerance_m, p_.delta_m);
     double v[4];
     auto candidate = [&](double l) {
       blend(l, in.v_in, v_b, v);

@@ -101,6 +101,10 @@
 //                                        (the reserve against new scans, see above)
 //  sound_fallback         -     "committed" sound, when lambda = 0 is rejected: "committed"
 //                                        (the committed tail, see above) | "backup"
+//  sound_lambda_start     -     "paper"  sound: the first candidate and the top of the
+//                                        bisection: "paper" (Eq. 23 on the pure backup's h_T)
+//                                        | "reserve" (Eq. 23 on h_T - sound_tolerance_m,
+//                                        so that lambda -> 0 as h_T -> the reserve)
 //  robust_backup_set      -     "nominal" robust: "nominal" | "box", how h_b(phi_T) is checked
 //  horizon_end            -     "fixed"  "fixed": T = horizon_s (the paper) | "settled": the
 //                                        trajectory ends at the first step (after the held
@@ -187,6 +191,7 @@ struct BackupParams {
   int bisection_steps = 6;
   double sound_tolerance_m = 0.01;
   std::string sound_fallback = "committed";
+  std::string sound_lambda_start = "paper";
   std::string robust_backup_set = "nominal";
   int interval_substeps = 3;
   std::string horizon_end = "fixed";
@@ -253,7 +258,7 @@ class BackupFilter {
     IntervalFlow ivl;
     std::vector<double> h;  // per sample point (nominal) or point box (robust)
     std::vector<std::pair<double, size_t>> chunks;  // (lower bound of h, first step)
-    std::vector<NominalTrajectory> samples;          // tube = sampled: the corner runs
+    std::vector<NominalTrajectory> samples;         // tube = sampled: the corner runs
     Evaluation ev;
   };
   void init();
@@ -292,9 +297,9 @@ class BackupFilter {
   bool observe_ = false, observe_min_ = true;
   ForceObserver observer_;
   Work scratch_, best_, alt_;
-  Work committed_;          // sound, committed: the last accepted trajectory
+  Work committed_;  // sound, committed: the last accepted trajectory
   bool has_commit_ = false;
-  double commit_t_ = 0;     // the tick time it was accepted at
+  double commit_t_ = 0;           // the tick time it was accepted at
   bool shown_committed_ = false;  // the last decision is committed_ (else best_)
   size_t shown_from_ = 0;
   long tail_ticks_ = 0;
