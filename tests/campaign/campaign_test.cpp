@@ -113,12 +113,18 @@ TEST(Campaign, KilledMidwayResumesWithoutRedoingFinishedRuns) {
     _exit(127);
   }
   // Wait until two runs have finished, then kill the campaign without warning.
+  // The campaign renames and removes run folders while this walks them: a walk that meets a
+  // vanished entry is retried (the error_code form, so no filesystem_error escapes).
   auto count_done = [&] {
-    int n = 0;
-    if (!fs::exists(dir.path() / "out/runs")) return 0;
-    for (const auto& e : fs::recursive_directory_iterator(dir.path() / "out/runs"))
-      if (e.path().filename() == "summary.json") ++n;
-    return n;
+    for (;;) {
+      int n = 0;
+      std::error_code ec;
+      if (!fs::exists(dir.path() / "out/runs", ec)) return 0;
+      fs::recursive_directory_iterator it(dir.path() / "out/runs", ec), end;
+      for (; !ec && it != end; it.increment(ec))
+        if (it->path().filename() == "summary.json") ++n;
+      if (!ec) return n;
+    }
   };
   auto t0 = std::chrono::steady_clock::now();
   while (count_done() < 2 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
