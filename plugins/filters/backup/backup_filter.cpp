@@ -110,6 +110,7 @@ void BackupFilter::init() {
   h_ = p_.step_s > 0 ? p_.step_s : control_dt_;
   sound_ = p_.mode == "sound";
   commit_ = sound_ && p_.sound_fallback == "committed";
+  reserve_start_ = sound_ && p_.sound_lambda_start == "reserve";
   settled_end_ = p_.horizon_end == "settled";
   const size_t n = pred_.n();
   icfg_.halfwidth.assign(n, 0.0);
@@ -378,8 +379,7 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   double lambda = blend_lambda(ev.h_T, p_.delta_m);
 
   if (sound_) {
-    if (p_.sound_lambda_start == "reserve")
-      lambda = blend_lambda(ev.h_T - p_.sound_tolerance_m, p_.delta_m);
+    if (reserve_start_) lambda = blend_lambda(ev.h_T - p_.sound_tolerance_m, p_.delta_m);
     double v[4];
     auto candidate = [&](double l) {
       blend(l, in.v_in, v_b, v);
@@ -391,8 +391,9 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
       std::swap(best_, scratch_);
       ev = e;
     } else {
-      // With the paper's lambda at 0 (its h_T <= 0) the first candidate was the lambda = 0
-      // one: not evaluated twice (blend_lambda returns +0.0, the same bits as the literal).
+      // With the start lambda at 0 (h_T <= 0; with the reserve start h_T <= the reserve) the
+      // first candidate was the lambda = 0 one: not evaluated twice (blend_lambda returns
+      // +0.0, the same bits as the literal).
       const Evaluation e0 = lambda == 0.0 ? e : candidate(0.0);
       std::swap(best_, scratch_);
       ev = e0;

@@ -288,6 +288,7 @@ class BackupFilter {
   double h_ = 0.01;
   bool sound_ = false;
   bool commit_ = false;
+  bool reserve_start_ = false;  // sound_lambda_start "reserve"
   bool settled_end_ = false;
   bool sampled_ = false;
   IntervalFlowConfig icfg_;
