@@ -114,17 +114,16 @@ TEST(Campaign, KilledMidwayResumesWithoutRedoingFinishedRuns) {
   }
   // Wait until two runs have finished, then kill the campaign without warning.
   // The campaign renames and removes run folders while this walks them: a walk that meets a
-  // vanished entry is retried (the error_code form, so no filesystem_error escapes).
+  // vanished entry counts 0 and the poll below walks again (the error_code form, so no
+  // filesystem_error escapes). After the kill nothing moves, so the last count is whole.
   auto count_done = [&] {
-    for (;;) {
-      int n = 0;
-      std::error_code ec;
-      if (!fs::exists(dir.path() / "out/runs", ec)) return 0;
-      fs::recursive_directory_iterator it(dir.path() / "out/runs", ec), end;
-      for (; !ec && it != end; it.increment(ec))
-        if (it->path().filename() == "summary.json") ++n;
-      if (!ec) return n;
-    }
+    int n = 0;
+    std::error_code ec;
+    if (!fs::exists(dir.path() / "out/runs", ec)) return 0;
+    fs::recursive_directory_iterator it(dir.path() / "out/runs", ec), end;
+    for (; !ec && it != end; it.increment(ec))
+      if (it->path().filename() == "summary.json") ++n;
+    return ec ? 0 : n;
   };
   auto t0 = std::chrono::steady_clock::now();
   while (count_done() < 2 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))

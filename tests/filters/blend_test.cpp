@@ -132,8 +132,8 @@ TEST(Blend, SoundModeEvaluatesTheLambdaZeroCandidateOnce) {
 }
 
 // sound_lambda_start "reserve": Eq. 23 on h_T - sound_tolerance_m, so lambda -> 0 as h_T ->
-// the reserve. Approaching a wall at 3 m/s with a 0.3 m reserve, the paper's lambda (on h_T alone)
-// is rejected where h_T is below the reserve, and bisection evaluates more flows; the
+// the reserve. Approaching a wall at 3 m/s with a 0.3 m reserve, the paper's lambda (on h_T
+// alone) is rejected where h_T is below the reserve, and bisection evaluates more flows; the
 // reserve's first candidate is accepted there with the lambda of the shifted h_T. It is
 // never above the paper's start, and it never costs more flows.
 TEST(Blend, SoundReserveStartShiftsTheBarrierByTheReserve) {

@@ -376,10 +376,11 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
       p_.traj_every > 0 && tick_ % p_.traj_every == 0 && out.traj && out.traj_capacity > 0;
   Evaluation ev = evaluate(x, nullptr, 0.0, in.obstacles, exact);
   std::swap(best_, scratch_);
-  double lambda = blend_lambda(ev.h_T, p_.delta_m);
+  // The sound law's reserve start shifts h_T by the reserve (h_T - 0.0 is h_T, bit for bit).
+  const double shift = reserve_start_ ? p_.sound_tolerance_m : 0.0;
+  double lambda = blend_lambda(ev.h_T - shift, p_.delta_m);
 
   if (sound_) {
-    if (reserve_start_) lambda = blend_lambda(ev.h_T - p_.sound_tolerance_m, p_.delta_m);
     double v[4];
     auto candidate = [&](double l) {
       blend(l, in.v_in, v_b, v);
