@@ -5,6 +5,7 @@
 #include <map>
 #include <queue>
 #include <iostream>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -478,6 +479,117 @@ TEST(AStar, TightPassagesOnlyWhereNeeded) {
   // The cost is the length plus (tight_cost - 1) x the length of the steps into tight cells,
   // so it is at least the length: the same path is found when the gap is wide enough at once.
   EXPECT_GT(r.length_m, 24 * 0.2);
+}
+
+// plan_best in the maze: the centre pocket is nearer in a straight line, the far corner by
+// path; with equal prizes the corner wins, as the path costs say.
+TEST(AStar, PlanBestRanksByPathCostNotStraightLine) {
+  Maze mz(10, 10, kMaze);
+  AStarParams p;
+  p.clearance_m = 0.05;
+  p.start_clearance_m = 0.05;
+  p.start_relax_m = 0;
+  p.goal_relax_m = 0;
+  AStar a(mz.g, p);
+  const GridKey s{9, 1, 0}, pocket{4, 5, 0}, corner{0, 9, 0};
+  const Vec3 sp = mz.g.center(s);
+  ASSERT_LT(dist(sp, mz.g.center(pocket)), dist(sp, mz.g.center(corner)));
+  const double to_pocket = mz.shortest(s, pocket), to_corner = mz.shortest(s, corner);
+  ASSERT_GT(to_pocket, to_corner);
+  const auto b = a.plan_best(sp, {mz.g.center(pocket), mz.g.center(corner)}, {5.0, 5.0}, 1.0);
+  ASSERT_EQ(b.best, 1);
+  ASSERT_TRUE(b.path.found);
+  EXPECT_EQ(b.path.cells.back(), corner);
+  EXPECT_NEAR(b.cost[1], to_corner, 1e-4);
+  EXPECT_NEAR(b.path.length_m, to_corner, 1e-4);
+  // the pocket could not have scored higher, so the search stopped before reaching it
+  EXPECT_FALSE(b.cost[0] < std::numeric_limits<double>::infinity());
+  EXPECT_FALSE(b.complete);
+  // a prize large enough for the detour makes the pocket the better target
+  const double extra = (to_pocket - to_corner) + 0.5;
+  const auto b2 =
+      a.plan_best(sp, {mz.g.center(pocket), mz.g.center(corner)}, {5.0 + extra, 5.0}, 1.0);
+  ASSERT_EQ(b2.best, 0);
+  EXPECT_NEAR(b2.cost[0], to_pocket, 1e-4);
+  EXPECT_EQ(b2.path.cells.back(), pocket);
+  // with the pocket walled off it is unreachable, and the search says so once it has
+  // expanded everything
+  auto rows = kMaze;
+  rows[2][7] = '#';
+  rows[6][2] = '#';
+  Maze closed(10, 10, rows);
+  AStar c(closed.g, p);
+  const auto b3 = c.plan_best(sp, {closed.g.center(pocket)}, {5.0}, 1.0);
+  EXPECT_EQ(b3.best, -1);
+  EXPECT_FALSE(b3.path.found);
+  EXPECT_TRUE(b3.complete);
+  EXPECT_FALSE(b3.infeasible[0]);
+}
+
+// plan_best against brute force: one plan() per goal, the best of prize - weight * length.
+// Random cluttered rooms, goals and prizes; no tight cells, so a path's cost is its length.
+TEST(AStar, PlanBestEqualsBruteForceOverSinglePlans) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  int compared = 0, stopped_early = 0, none = 0;
+  for (int room = 0; room < 6; ++room) {
+    HashGrid g(0.2);
+    for (int x = -1; x <= 40; ++x)
+      for (int y = -1; y <= 25; ++y)
+        for (int z = -1; z <= 8; ++z) {
+          const bool gap = room % 3 != 2 && y >= 10 && y < 15 && z >= 2 && z < 7;
+          const bool wall = x < 0 || x >= 40 || y < 0 || y >= 25 || z < 0 || z >= 8 ||
+                            (x == 20 && !gap);
+          g.set({x, y, z}, wall || u(rng) < 0.01 ? CellState::Occupied : CellState::Free);
+        }
+    AStarParams p;
+    p.clearance_m = 0.3;
+    p.start_relax_m = 0;
+    p.goal_relax_m = 0;
+    p.goal_tolerance_m = 0.4;
+    for (int trial = 0; trial < 5; ++trial) {
+      const Vec3 s = g.center({2 + int(15 * u(rng)), 2 + int(20 * u(rng)), 4});
+      std::vector<Vec3> goals;
+      std::vector<double> prize;
+      const int n = 1 + int(8 * u(rng));
+      for (int i = 0; i < n; ++i) {
+        goals.push_back(g.center({1 + int(38 * u(rng)), 1 + int(23 * u(rng)), 1 + int(6 * u(rng))}));
+        prize.push_back(8 * u(rng));
+      }
+      const double w = trial == 0 ? 0.0 : 0.05 + 2 * u(rng);
+      AStar a(g, p);
+      const auto b = a.plan_best(s, goals, prize, w);
+      double brute = -std::numeric_limits<double>::infinity();
+      for (int i = 0; i < n; ++i) {
+        AStar one(g, p);
+        const auto r = one.plan(s, goals[static_cast<size_t>(i)]);
+        EXPECT_EQ(b.infeasible[static_cast<size_t>(i)], r.goal_infeasible);
+        if (!r.found) {
+          EXPECT_FALSE(b.cost[static_cast<size_t>(i)] < std::numeric_limits<double>::infinity());
+          continue;
+        }
+        brute = std::max(brute, prize[static_cast<size_t>(i)] - w * r.length_m);
+        if (b.cost[static_cast<size_t>(i)] < std::numeric_limits<double>::infinity())
+          EXPECT_NEAR(b.cost[static_cast<size_t>(i)], r.length_m, 1e-4);
+        else
+          ++stopped_early;
+      }
+      if (b.best < 0) {
+        EXPECT_EQ(brute, -std::numeric_limits<double>::infinity());
+        ++none;
+        continue;
+      }
+      const size_t k = static_cast<size_t>(b.best);
+      EXPECT_NEAR(prize[k] - w * b.cost[k], brute, 1e-4);
+      EXPECT_NEAR(b.path.length_m, b.cost[k], 1e-4);
+      ++compared;
+    }
+  }
+  // choices compared, searches that stopped before reaching every goal, and some with none
+  EXPECT_GE(compared, 20);
+  EXPECT_GT(stopped_early, 0);
+  std::cout << compared << " choices, " << stopped_early << " goals not reached by the bound, "
+            << none << " with no goal reachable\n";
 }
 
 // The memo of cell states changes nothing: random cluttered rooms, several targets per AStar

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <queue>
 #include <utility>
 
@@ -94,51 +95,53 @@ int AStar::clearance_class(const GridKey& k, bool relaxed) {
   return cls;
 }
 
-int AStar::traversable(const GridKey& k, const Vec3& start, const Vec3& goal) {
+int AStar::traversable(const GridKey& k, const Vec3& start, const std::vector<Vec3>& goals) {
   const CellState s = state(k);
   if (s == CellState::Occupied) return 0;
   const Vec3 c = q_.center(k);
   const bool near_start = dist(c, start) <= p_.start_relax_m;
-  if (s == CellState::Unknown && !near_start && dist(c, goal) > p_.goal_relax_m) return 0;
+  if (s == CellState::Unknown && !near_start &&
+      std::none_of(goals.begin(), goals.end(),
+                   [&](const Vec3& g) { return dist(c, g) <= p_.goal_relax_m; }))
+    return 0;
   return clearance_class(k, near_start);
 }
 
-AStarResult AStar::plan(const Vec3& start, const Vec3& goal) {
-  AStarResult res;
+bool AStar::goal_feasible(const Vec3& start, const Vec3& goal, const std::vector<Vec3>& goals) {
+  // Cheap rejection: no traversable cell near the goal (frontiers against walls or floors)
+  // would otherwise cost a search of everything reachable.
   const double r = q_.resolution();
   const GridKey ks = q_.key(start), kg = q_.key(goal);
+  const int n = static_cast<int>(std::ceil(p_.goal_tolerance_m / r));
+  for (int x = -n; x <= n; ++x)
+    for (int y = -n; y <= n; ++y)
+      for (int z = -n; z <= n; ++z) {
+        const GridKey k = kg + GridKey{x, y, z};
+        if ((k == kg || dist(q_.center(k), goal) <= p_.goal_tolerance_m) &&
+            (k == ks || traversable(k, start, goals) != 0))
+          return true;
+      }
+  return false;
+}
+
+struct AStar::Tree {
   struct Rec {
     float g;
     uint64_t parent;
     bool closed;
   };
   std::unordered_map<uint64_t, Rec, PackedHash> rec;
+};
+
+uint64_t AStar::search(const Vec3& start, const std::vector<Vec3>& goals,
+                       const std::function<double(const GridKey&)>& h,
+                       const std::function<bool(const GridKey&, double)>& visit, Tree& tree,
+                       AStarResult& stats, bool* stopped) {
+  const double r = q_.resolution();
+  const GridKey ks = q_.key(start);
+  auto& rec = tree.rec;
   using QE = std::pair<double, uint64_t>;
   std::priority_queue<QE, std::vector<QE>, std::greater<QE>> open;
-  auto h = [&](const GridKey& k) {
-    return std::max(dist(q_.center(k), goal) - p_.goal_tolerance_m, 0.0);
-  };
-  auto is_goal = [&](const GridKey& k) {
-    return k == kg || dist(q_.center(k), goal) <= p_.goal_tolerance_m;
-  };
-  // Cheap rejection: no traversable cell near the goal (frontiers against walls or floors)
-  // would otherwise cost a search of everything reachable.
-  {
-    const int n = static_cast<int>(std::ceil(p_.goal_tolerance_m / r));
-    bool any = false;
-    for (int x = -n; x <= n && !any; ++x)
-      for (int y = -n; y <= n && !any; ++y)
-        for (int z = -n; z <= n && !any; ++z) {
-          const GridKey k = kg + GridKey{x, y, z};
-          if ((k == kg || dist(q_.center(k), goal) <= p_.goal_tolerance_m) &&
-              (k == ks || traversable(k, start, goal) != 0))
-            any = true;
-        }
-    if (!any) {
-      res.goal_infeasible = true;
-      return res;
-    }
-  }
   rec[pack(ks)] = {0.f, pack(ks), false};
   open.push({h(ks), pack(ks)});
   const auto& nb = all_neighbours();
@@ -147,32 +150,30 @@ AStarResult AStar::plan(const Vec3& start, const Vec3& goal) {
     step[i] =
         r *
         std::sqrt(static_cast<double>(nb[i].x * nb[i].x + nb[i].y * nb[i].y + nb[i].z * nb[i].z));
-  uint64_t found = 0;
-  bool ok = false;
+  *stopped = false;
   while (!open.empty()) {
     auto [f, pk] = open.top();
     open.pop();
-    Rec& cur = rec[pk];
+    Tree::Rec& cur = rec[pk];
     if (cur.closed) continue;
     cur.closed = true;
     const GridKey k = unpack(pk);
-    if (is_goal(k)) {
-      ok = true;
-      found = pk;
-      break;
-    }
-    if (++res.expansions > p_.max_expansions) {
-      res.exhausted = true;
-      break;
-    }
     const double g = cur.g;
+    if (visit(k, g)) {
+      *stopped = true;
+      return pk;
+    }
+    if (++stats.expansions > p_.max_expansions) {
+      stats.exhausted = true;
+      break;
+    }
     for (size_t i = 0; i < nb.size(); ++i) {
       const GridKey n = k + nb[i];
       const uint64_t pn = pack(n);
       auto it = rec.find(pn);
       const double ng = g + step[i];
       if (it != rec.end() && (it->second.closed || it->second.g <= ng)) continue;
-      const int cls = traversable(n, start, goal);
+      const int cls = traversable(n, start, goals);
       if (cls == 0) continue;
       const double cost = cls == 2 ? ng : g + p_.tight_cost * step[i];
       if (cls == 1 && it != rec.end() && it->second.g <= cost) continue;
@@ -180,18 +181,89 @@ AStarResult AStar::plan(const Vec3& start, const Vec3& goal) {
       open.push({cost + h(n), pn});
     }
   }
-  if (!ok) return res;
+  return 0;
+}
+
+void AStar::extract(const Tree& tree, uint64_t to, const Vec3& start, AStarResult& res) const {
+  const uint64_t ps = pack(q_.key(start));
   res.found = true;
-  for (uint64_t p = found;; p = rec[p].parent) {
+  for (uint64_t p = to;; p = tree.rec.at(p).parent) {
     res.cells.push_back(unpack(p));
-    if (p == pack(ks)) break;
+    if (p == ps) break;
   }
   std::reverse(res.cells.begin(), res.cells.end());
   res.path.push_back(start);
   for (size_t i = 1; i < res.cells.size(); ++i) res.path.push_back(q_.center(res.cells[i]));
   if (res.cells.size() == 1) res.path.push_back(q_.center(res.cells[0]));
   for (size_t i = 1; i < res.path.size(); ++i) res.length_m += dist(res.path[i - 1], res.path[i]);
+}
+
+AStarResult AStar::plan(const Vec3& start, const Vec3& goal) {
+  AStarResult res;
+  const std::vector<Vec3> goals{goal};
+  if (!goal_feasible(start, goal, goals)) {
+    res.goal_infeasible = true;
+    return res;
+  }
+  const GridKey kg = q_.key(goal);
+  auto h = [&](const GridKey& k) {
+    return std::max(dist(q_.center(k), goal) - p_.goal_tolerance_m, 0.0);
+  };
+  auto is_goal = [&](const GridKey& k, double) {
+    return k == kg || dist(q_.center(k), goal) <= p_.goal_tolerance_m;
+  };
+  Tree tree;
+  bool stopped = false;
+  const uint64_t found = search(start, goals, h, is_goal, tree, res, &stopped);
+  if (stopped) extract(tree, found, start, res);
   return res;
+}
+
+BestTargetResult AStar::plan_best(const Vec3& start, const std::vector<Vec3>& goals,
+                                  const std::vector<double>& prize, double weight) {
+  BestTargetResult out;
+  const size_t n = goals.size();
+  out.cost.assign(n, std::numeric_limits<double>::infinity());
+  out.infeasible.assign(n, false);
+  std::vector<GridKey> kg(n);
+  size_t left = 0;
+  for (size_t i = 0; i < n; ++i) {
+    kg[i] = q_.key(goals[i]);
+    out.infeasible[i] = !goal_feasible(start, goals[i], goals);
+    if (!out.infeasible[i]) ++left;
+  }
+  if (left == 0) return out;
+  double best_score = -std::numeric_limits<double>::infinity();
+  uint64_t best_cell = 0;
+  auto visit = [&](const GridKey& k, double g) {
+    const Vec3 c = q_.center(k);
+    for (size_t i = 0; i < n; ++i) {
+      if (out.infeasible[i] || out.cost[i] < std::numeric_limits<double>::infinity()) continue;
+      if (!(k == kg[i] || dist(c, goals[i]) <= p_.goal_tolerance_m)) continue;
+      out.cost[i] = g;
+      --left;
+      const double score = prize[i] - weight * g;
+      if (score > best_score) {
+        best_score = score;
+        out.best = static_cast<int>(i);
+        best_cell = pack(k);
+      }
+    }
+    if (left == 0) return true;
+    // costs only grow from here: a goal not reached yet scores at most prize - weight * g
+    double bound = -std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < n; ++i)
+      if (!out.infeasible[i] && !(out.cost[i] < std::numeric_limits<double>::infinity()))
+        bound = std::max(bound, prize[i] - weight * g);
+    return out.best >= 0 && best_score >= bound;
+  };
+  Tree tree;
+  bool stopped = false;
+  search(
+      start, goals, [](const GridKey&) { return 0.0; }, visit, tree, out.path, &stopped);
+  out.complete = !stopped && !out.path.exhausted;
+  if (out.best >= 0) extract(tree, best_cell, start, out.path);
+  return out;
 }
 
 }  // namespace cavern::explore

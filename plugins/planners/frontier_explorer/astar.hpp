@@ -15,6 +15,7 @@
 #ifndef CAVERN_PLUGINS_FRONTIER_EXPLORER_ASTAR_HPP
 #define CAVERN_PLUGINS_FRONTIER_EXPLORER_ASTAR_HPP
 
+#include <functional>
 #include <unordered_map>
 #include <vector>
 
@@ -44,10 +45,26 @@ struct AStarResult {
   bool exhausted = false;        // gave up after max_expansions (the goal may be reachable)
 };
 
+// plan_best(): one uniform-cost search from the start towards several goals at once, each
+// with a prize; it returns the path to the goal of highest prize - weight * path cost. The
+// search stops once no goal left unreached can score higher (the cost of a goal not reached
+// yet is at least the cost of the cell being expanded), so the choice is exact among the
+// goals, at the price of a search as wide as that bound. Unknown cells are allowed within
+// goal_relax_m of any goal, so a path to one goal may cross the unknown fringe of another.
+struct BestTargetResult {
+  AStarResult path;             // to goals[best]; path.found is false when none was reached
+  int best = -1;
+  std::vector<double> cost;     // path cost per goal; +inf if not reached
+  std::vector<bool> infeasible;  // no traversable cell near the goal (not searched for)
+  bool complete = false;  // every reachable cell was expanded: unreached goals are unreachable
+};
+
 class AStar {
  public:
   AStar(const OccupancyQuery& q, const AStarParams& p);
   AStarResult plan(const Vec3& start, const Vec3& goal);
+  BestTargetResult plan_best(const Vec3& start, const std::vector<Vec3>& goals,
+                             const std::vector<double>& prize, double weight);
   // Clearance class of k from its nearest occupied cube at distance d:
   // 2 if d >= clearance_m (or start_clearance_m when relaxed), 1 if only d >= tight_clearance_m
   // (never when relaxed), 0 otherwise.
@@ -55,8 +72,22 @@ class AStar {
   bool clear(const GridKey& k, bool relaxed = false) { return clearance_class(k, relaxed) == 2; }
 
  private:
-  // 0 = blocked, 1 = tight, 2 = clear
-  int traversable(const GridKey& k, const Vec3& start, const Vec3& goal);
+  // 0 = blocked, 1 = tight, 2 = clear; unknown cells are allowed near the start and within
+  // goal_relax_m of one of the goals
+  int traversable(const GridKey& k, const Vec3& start, const std::vector<Vec3>& goals);
+  // some cell within goal_tolerance_m of the goal is traversable (or is the start)
+  bool goal_feasible(const Vec3& start, const Vec3& goal, const std::vector<Vec3>& goals);
+  struct Tree;  // the search's records (astar.cpp)
+  // Best-first search over traversable cells from start, ordered by cost + h; visit(k, cost)
+  // is called on each expanded cell in order and returns true to stop there. Fills the
+  // expansion count and `exhausted` of stats; returns the cell it stopped at (0 and
+  // *stopped false when the open set ran out).
+  uint64_t search(const Vec3& start, const std::vector<Vec3>& goals,
+                  const std::function<double(const GridKey&)>& h,
+                  const std::function<bool(const GridKey&, double)>& visit, Tree& tree,
+                  AStarResult& stats, bool* stopped);
+  // the path from the start to cell `to` of a finished search
+  void extract(const Tree& tree, uint64_t to, const Vec3& start, AStarResult& res) const;
   // The map's state of k, looked up once per AStar object (the map does not change while it
   // lives): a clearance check reads a ball of ~300 cells and neighbouring cells' balls overlap.
   CellState state(const GridKey& k);

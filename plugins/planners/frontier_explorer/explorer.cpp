@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 namespace cavern::explore {
@@ -100,8 +101,50 @@ bool Explorer::replan(double t, const Vec3& pos) {
   bool ok = false, trapped = false;
   int tries = 0;
   size_t failed = 0;
+  auto take = [&](const AStarResult& r, const Vec3& goal) {
+    path_ = r.path;
+    tracker_.reset(catmull_rom(thin_path(path_, p_.waypoint_spacing_m), p_.spline_ds_m));
+    target_ = goal;
+    path_t0_ = t;
+    ok = true;
+  };
+  if (p_.rank_by_path && !ranked.empty()) {
+    std::vector<Vec3> goals;
+    std::vector<double> prize;
+    for (size_t j = 0; j < ranked.size() && j < static_cast<size_t>(p_.path_candidates); ++j) {
+      const Cluster& c = cl[ranked[j].second];
+      goals.push_back(map_->center(c.target));
+      prize.push_back(p_.size_weight * std::log1p(static_cast<double>(c.size)));
+    }
+    const BestTargetResult b = astar.plan_best(pos, goals, prize, p_.distance_weight);
+    ++astar_calls_;
+    astar_expansions_ += b.path.expansions;
+    const bool any_feasible = std::count(b.infeasible.begin(), b.infeasible.end(), false) > 0;
+    if (b.best >= 0) {
+      take(b.path, goals[b.best]);
+    } else if (any_feasible && b.complete && b.path.expansions < 30) {
+      trapped = true;  // as below: boxed in, the targets say nothing
+    }
+    // goals given up: near no traversable cell, or unreachable (every reachable cell was
+    // searched), or out of expansions with none reached
+    if (!trapped)
+      for (size_t j = 0; j < goals.size(); ++j) {
+        if (b.infeasible[j]) {
+          give_up(goals[j], kGoalInfeasible);
+        } else if (b.cost[j] < std::numeric_limits<double>::infinity()) {
+          continue;
+        } else if (b.complete) {
+          give_up(goals[j], kNoPath);
+        } else if (!ok) {
+          give_up(goals[j], kExhausted);
+        } else {
+          continue;
+        }
+        ++failed;
+      }
+  }
   for (const auto& [neg, i] : ranked) {
-    if (tries++ >= p_.max_targets_per_replan) break;
+    if (p_.rank_by_path || tries++ >= p_.max_targets_per_replan) break;
     const Vec3 goal = map_->center(cl[i].target);
     AStarResult r = astar.plan(pos, goal);
     ++astar_calls_;
@@ -119,11 +162,7 @@ bool Explorer::replan(double t, const Vec3& pos) {
       ++failed;
       continue;
     }
-    path_ = r.path;
-    tracker_.reset(catmull_rom(thin_path(path_, p_.waypoint_spacing_m), p_.spline_ds_m));
-    target_ = goal;
-    path_t0_ = t;
-    ok = true;
+    take(r, goal);
     break;
   }
   last_clusters_.clear();

@@ -4,7 +4,8 @@
 // frontier set incrementally. On a replan the frontiers are clustered, clusters are ranked by
 //   score = size_weight * ln(1 + size) - distance_weight * |centroid - position|
 // (large and close first), and A* is run to the best-ranked targets in turn until one is
-// reachable; the path is thinned, smoothed (centripetal Catmull-Rom) and tracked with the
+// reachable (with rank_by_path, one search towards the path_candidates best-ranked clusters
+// re-ranks them by A* cost instead of the straight line and takes the best); the path is thinned, smoothed (centripetal Catmull-Rom) and tracked with the
 // carrot. Replan triggers (replan_reason()):
 //   near_end  the closest spline point is less than replan_near_end_m from the spline's end;
 //   stale     the path is older than replan_period_s;
@@ -60,6 +61,8 @@ struct ExplorerParams {
   int min_cluster_size = 8;
   double size_weight = 1.0;
   double distance_weight = 0.1;  // 1/m
+  bool rank_by_path = false;     // the score's distance is the A* cost (AStar::plan_best)
+  int path_candidates = 12;      // best-ranked clusters compared by path cost
   int max_targets_per_replan = 6;
   int max_expansions = 200000;
   double waypoint_spacing_m = 1.0;

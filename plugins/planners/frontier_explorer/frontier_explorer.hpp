@@ -59,6 +59,14 @@
 //   min_cluster_size             integer >= 1, default 8 (cells)
 //   size_weight                  >= 0, default 1
 //   distance_weight       [1/m]  >= 0, default 0.1
+//   target_distance              "euclidean" | "path", default "euclidean": the distance in
+//                                the score is the straight line to the cluster's target (the
+//                                paper's "close"), or, with "path", the A* cost to it: one
+//                                uniform-cost search towards the path_candidates best-ranked
+//                                clusters picks the best score exactly among them
+//                                (astar.hpp: plan_best), so a cluster behind a wall is not
+//                                "close"
+//   path_candidates              integer >= 1, default 12: clusters per search ("path")
 //   max_targets_per_replan       integer >= 1, default 6: A* attempts per replan
 //   max_expansions               integer >= 1000, default 200000: per A* call
 //   waypoint_spacing_m    [m]    > 0, default 1
@@ -123,6 +131,8 @@ class FrontierExplorer {
     int min_cluster_size = 8;
     double size_weight = 1.0;
     double distance_weight = 0.1;
+    std::string target_distance = "euclidean";
+    int path_candidates = 12;
     int max_targets_per_replan = 6;
     int max_expansions = 200000;
     double waypoint_spacing_m = 1.0;

@@ -51,6 +51,14 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
              non_negative()),
       number("distance_weight", &P::distance_weight, "1/m", "score weight of the distance",
              non_negative()),
+      string("target_distance", &P::target_distance,
+             "euclidean: the score's distance is the straight line to the cluster (the paper); "
+             "path: the A* cost to it, one search towards the path_candidates best-ranked "
+             "clusters",
+             {"euclidean", "path"}),
+      integer("path_candidates", &P::path_candidates, "",
+              "clusters compared by path cost per replan (target_distance path)",
+              Range{1, 1000, false, false}),
       integer("max_targets_per_replan", &P::max_targets_per_replan, "", "A* attempts per replan",
               Range{1, 1000, false, false}),
       integer("max_expansions", &P::max_expansions, "", "A* node expansions per call",
@@ -105,6 +113,8 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.min_cluster_size = p.min_cluster_size;
   e.size_weight = p.size_weight;
   e.distance_weight = p.distance_weight;
+  e.rank_by_path = p.target_distance == "path";
+  e.path_candidates = p.path_candidates;
   e.max_targets_per_replan = p.max_targets_per_replan;
   e.max_expansions = p.max_expansions;
   e.waypoint_spacing_m = p.waypoint_spacing_m;
