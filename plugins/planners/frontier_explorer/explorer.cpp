@@ -108,6 +108,9 @@ bool Explorer::replan(double t, const Vec3& pos) {
     path_t0_ = t;
     ok = true;
   };
+  // With rank_by_path, a search that ran out of expansions before reaching any of the
+  // candidates falls back to A* towards them in rank order (directed, it reaches farther).
+  bool directed = !p_.rank_by_path;
   if (p_.rank_by_path && !ranked.empty()) {
     std::vector<Vec3> goals;
     std::vector<double> prize;
@@ -125,27 +128,26 @@ bool Explorer::replan(double t, const Vec3& pos) {
     } else if (any_feasible && b.complete && b.path.expansions < 30) {
       trapped = true;  // as below: boxed in, the targets say nothing
     }
+    directed = b.best < 0 && !b.complete && !trapped;
     // goals given up: near no traversable cell, or unreachable (every reachable cell was
-    // searched), or out of expansions with none reached
+    // searched)
     if (!trapped)
       for (size_t j = 0; j < goals.size(); ++j) {
-        if (b.infeasible[j]) {
+        const bool reached = b.cost[j] < std::numeric_limits<double>::infinity();
+        if (b.infeasible[j])
           give_up(goals[j], kGoalInfeasible);
-        } else if (b.cost[j] < std::numeric_limits<double>::infinity()) {
-          continue;
-        } else if (b.complete) {
+        else if (b.complete && !reached)
           give_up(goals[j], kNoPath);
-        } else if (!ok) {
-          give_up(goals[j], kExhausted);
-        } else {
+        else
           continue;
-        }
         ++failed;
       }
   }
   for (const auto& [neg, i] : ranked) {
-    if (p_.rank_by_path || tries++ >= p_.max_targets_per_replan) break;
+    if (!directed) break;
     const Vec3 goal = map_->center(cl[i].target);
+    if (p_.rank_by_path && blacklisted(goal)) continue;  // given up by the search above
+    if (tries++ >= p_.max_targets_per_replan) break;
     AStarResult r = astar.plan(pos, goal);
     ++astar_calls_;
     astar_expansions_ += r.expansions;
