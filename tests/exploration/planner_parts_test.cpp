@@ -184,13 +184,19 @@ const std::vector<std::string> kMaze = {
     ".#########",
 };
 
-TEST(AStar, ShortestPathInAMaze) {
-  Maze mz(10, 10, kMaze);
+// A* in the maze: the cell itself must be free, no unknown cells allowed anywhere.
+AStarParams maze_params() {
   AStarParams p;
-  p.clearance_m = 0.05;  // the cell itself only
+  p.clearance_m = 0.05;
   p.start_clearance_m = 0.05;
   p.start_relax_m = 0;
   p.goal_relax_m = 0;
+  return p;
+}
+
+TEST(AStar, ShortestPathInAMaze) {
+  Maze mz(10, 10, kMaze);
+  const AStarParams p = maze_params();
   AStar a(mz.g, p);
   const GridKey s{9, 1, 0}, goal{4, 5, 0};  // from outside to the centre pocket
   const auto r = a.plan(mz.g.center(s), mz.g.center(goal));
@@ -213,11 +219,7 @@ TEST(AStar, NoPathWhenBlocked) {
   rows[2][7] = '#';  // close the inner ring's only opening towards the centre
   rows[6][2] = '#';
   Maze mz(10, 10, rows);
-  AStarParams p;
-  p.clearance_m = 0.05;
-  p.start_clearance_m = 0.05;
-  p.start_relax_m = 0;
-  p.goal_relax_m = 0;
+  const AStarParams p = maze_params();
   AStar a(mz.g, p);
   const auto r = a.plan(mz.g.center({9, 1, 0}), mz.g.center({4, 5, 0}));
   EXPECT_FALSE(r.found);
@@ -485,11 +487,7 @@ TEST(AStar, TightPassagesOnlyWhereNeeded) {
 // path; with equal prizes the corner wins, as the path costs say.
 TEST(AStar, PlanBestRanksByPathCostNotStraightLine) {
   Maze mz(10, 10, kMaze);
-  AStarParams p;
-  p.clearance_m = 0.05;
-  p.start_clearance_m = 0.05;
-  p.start_relax_m = 0;
-  p.goal_relax_m = 0;
+  const AStarParams p = maze_params();
   AStar a(mz.g, p);
   const GridKey s{9, 1, 0}, pocket{4, 5, 0}, corner{0, 9, 0};
   const Vec3 sp = mz.g.center(s);
