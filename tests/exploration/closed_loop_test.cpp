@@ -93,24 +93,18 @@ TEST(ClosedLoop, LCorridorIsCoveredAndDone) {
   EXPECT_GT(o.min_clearance, 0.25);
 }
 
-// Ranking targets by A* cost (target_distance "path") explores the same worlds to the end,
-// and so does giving up the clusters passed on the way (give_up_passed).
+// Ranking targets by A* cost (target_distance "path") explores the same worlds to the end.
 TEST(ClosedLoop, PathRankingCoversAndIsDone) {
   ExplorerParams p;
   p.rank_by_path = true;
-  ExplorerParams passed = p;
-  passed.give_up_passed = true;
-  for (const ExplorerParams& q : {p, passed}) {
-    SCOPED_TRACE(q.give_up_passed ? "give_up_passed" : "path");
-    const Outcome room = explore(test::box_room({0, 0, 0}, {10, 7, 3}), {1.5, 1.5, 1.5}, 240, q);
-    EXPECT_GT(room.t_done, 0) << "never reported done";
-    EXPECT_GE(room.coverage, 0.97);
-    EXPECT_GT(room.min_clearance, 0.25);
-    const Outcome l = explore(test::l_corridor(), {1.5, 1.5, 1.5}, 300, q);
-    EXPECT_GT(l.t_done, 0) << "never reported done";
-    EXPECT_GE(l.coverage, 0.95);
-    EXPECT_GT(l.min_clearance, 0.25);
-  }
+  const Outcome room = explore(test::box_room({0, 0, 0}, {10, 7, 3}), {1.5, 1.5, 1.5}, 240, p);
+  EXPECT_GT(room.t_done, 0) << "never reported done";
+  EXPECT_GE(room.coverage, 0.97);
+  EXPECT_GT(room.min_clearance, 0.25);
+  const Outcome l = explore(test::l_corridor(), {1.5, 1.5, 1.5}, 300, p);
+  EXPECT_GT(l.t_done, 0) << "never reported done";
+  EXPECT_GE(l.coverage, 0.95);
+  EXPECT_GT(l.min_clearance, 0.25);
 }
 
 // The speed law caps the command at carrot_gain * (distance to the carrot) + min_speed_mps:

@@ -217,14 +217,6 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     std::vector<GridKey> changed = map_->take_changed(&occ);
     frontiers_.update(*map_, changed);
     clusters_stale_ = true;
-    if (p_.give_up_passed)
-      for (const Cluster& c : clusters_) {
-        const Vec3 tc = map_->center(c.target);
-        if (has_path_ && c.target == map_->key(target_)) continue;  // reached: the rule below
-        if (dist(tc, pos) <= p_.goal_tolerance_m && frontiers_.contains(c.target) &&
-            !blacklisted(tc))
-          give_up(tc, kPassed);
-      }
     if (has_path_ && path_blocked(*map_, tracker_.samples(), tracker_.closest_index(), occ,
                                   p_.collision_radius_m + 0.5 * path_margin()))
       blocked_ = true;
@@ -316,8 +308,7 @@ std::string Explorer::diagnostics_json() const {
            {"no_path", blacklist_why_[kNoPath]},
            {"exhausted", blacklist_why_[kExhausted]},
            {"unresolved", blacklist_why_[kUnresolved]},
-           {"stalled", blacklist_why_[kStalled]},
-           {"passed", blacklist_why_[kPassed]}}},
+           {"stalled", blacklist_why_[kStalled]}}},
          {"replans", replans_},
          {"replan_reasons", reasons},
          {"planning",

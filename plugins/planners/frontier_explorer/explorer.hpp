@@ -16,9 +16,7 @@
 //             passage the planner's margin admits but the filter's does not): the target is
 //             given up.
 // A target that is unreachable, or still a frontier when the vehicle got there, is
-// blacklisted (frontiers within blacklist_radius_m of it are ignored); with give_up_passed, so is
-// any cluster whose target the vehicle passes within goal_tolerance_m of while it stays a
-// frontier (checked after each scan: the trip there would end the same way). done = 1 once
+// blacklisted (frontiers within blacklist_radius_m of it are ignored). done = 1 once
 // min_scans_before_done scans are in and done_after_failures replans in a row find no
 // cluster left to try (every cluster given up); a replan whose max_targets_per_replan
 // attempts all fail while untried clusters remain is retried every retry_s with the next ones.
@@ -65,7 +63,6 @@ struct ExplorerParams {
   double distance_weight = 0.1;  // 1/m
   bool rank_by_path = false;     // the score's distance is the A* cost (AStar::plan_best)
   int path_candidates = 12;      // best-ranked clusters compared by path cost
-  bool give_up_passed = false;   // give up a cluster passed within goal_tolerance_m and still a frontier
   int max_targets_per_replan = 6;
   int max_expansions = 200000;
   double waypoint_spacing_m = 1.0;
@@ -151,9 +148,8 @@ class Explorer {
   size_t astar_calls_ = 0, astar_expansions_ = 0;
   // why targets were given up: no traversable cell near it, A* found none, A* ran out of
   // expansions, reached and still a frontier, no progress towards it for stall_s
-  // passed: went within goal_tolerance_m of it on the way elsewhere, still a frontier
-  enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled, kPassed };
-  size_t blacklist_why_[6] = {0, 0, 0, 0, 0, 0};
+  enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled };
+  size_t blacklist_why_[5] = {0, 0, 0, 0, 0};
   void give_up(const Vec3& target, int why) {
     blacklist_.push_back(target);
     ++blacklist_why_[why];

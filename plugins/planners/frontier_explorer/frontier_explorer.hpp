@@ -67,9 +67,6 @@
 //                                (astar.hpp: plan_best), so a cluster behind a wall is not
 //                                "close"
 //   path_candidates              integer >= 1, default 12: clusters per search ("path")
-//   give_up_passed               bool, default false: a cluster whose target the vehicle passes
-//                                within goal_tolerance_m of, and that is still a frontier after
-//                                that scan, is given up like a reached one ("passed")
 //   max_targets_per_replan       integer >= 1, default 6: A* attempts per replan
 //   max_expansions               integer >= 1000, default 200000: per A* call
 //   waypoint_spacing_m    [m]    > 0, default 1
@@ -90,7 +87,7 @@
 // diagnostics() (stored once at the end of a run):
 //   {"done", "path": [[x,y,z]...] (<= ~100), "spline": [...] (<= ~100), "carrot", "target",
 //    "clusters": [{"c": [x,y,z], "n": cells}] (the 20 best of the last replan), "frontiers",
-//    "blacklisted", "blacklist_reasons": {"goal_infeasible","no_path","exhausted","unresolved","stalled","passed"},
+//    "blacklisted", "blacklist_reasons": {"goal_infeasible","no_path","exhausted","unresolved","stalled"},
 //    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry","stalled"},
 //    "map": {"resolution_m","nodes","memory_bytes"},
 //    "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","frontier_cpu_s",
@@ -136,7 +133,6 @@ class FrontierExplorer {
     double distance_weight = 0.1;
     std::string target_distance = "euclidean";
     int path_candidates = 12;
-    bool give_up_passed = false;
     int max_targets_per_replan = 6;
     int max_expansions = 200000;
     double waypoint_spacing_m = 1.0;

@@ -59,8 +59,6 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
       integer("path_candidates", &P::path_candidates, "",
               "clusters compared by path cost per replan (target_distance path)",
               Range{1, 1000, false, false}),
-      boolean("give_up_passed", &P::give_up_passed,
-              "give up a cluster passed within goal_tolerance_m that is still a frontier"),
       integer("max_targets_per_replan", &P::max_targets_per_replan, "", "A* attempts per replan",
               Range{1, 1000, false, false}),
       integer("max_expansions", &P::max_expansions, "", "A* node expansions per call",
@@ -117,7 +115,6 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.distance_weight = p.distance_weight;
   e.rank_by_path = p.target_distance == "path";
   e.path_candidates = p.path_candidates;
-  e.give_up_passed = p.give_up_passed;
   e.max_targets_per_replan = p.max_targets_per_replan;
   e.max_expansions = p.max_expansions;
   e.waypoint_spacing_m = p.waypoint_spacing_m;
