@@ -235,13 +235,24 @@ BestTargetResult AStar::plan_best(const Vec3& start, const std::vector<Vec3>& go
   if (left == 0) return out;
   double best_score = -std::numeric_limits<double>::infinity();
   uint64_t best_cell = 0;
+  // the highest prize among the feasible goals not reached yet (changes only when one is)
+  auto top_unreached = [&] {
+    double m = -std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < n; ++i)
+      if (!out.infeasible[i] && !(out.cost[i] < std::numeric_limits<double>::infinity()))
+        m = std::max(m, prize[i]);
+    return m;
+  };
+  double top = top_unreached();
   auto visit = [&](const GridKey& k, double g) {
+    bool reached_now = false;
     const Vec3 c = q_.center(k);
     for (size_t i = 0; i < n; ++i) {
       if (out.infeasible[i] || out.cost[i] < std::numeric_limits<double>::infinity()) continue;
       if (!(k == kg[i] || dist(c, goals[i]) <= p_.goal_tolerance_m)) continue;
       out.cost[i] = g;
       --left;
+      reached_now = true;
       const double score = prize[i] - weight * g;
       if (score > best_score) {
         best_score = score;
@@ -250,12 +261,9 @@ BestTargetResult AStar::plan_best(const Vec3& start, const std::vector<Vec3>& go
       }
     }
     if (left == 0) return true;
-    // costs only grow from here: a goal not reached yet scores at most prize - weight * g
-    double bound = -std::numeric_limits<double>::infinity();
-    for (size_t i = 0; i < n; ++i)
-      if (!out.infeasible[i] && !(out.cost[i] < std::numeric_limits<double>::infinity()))
-        bound = std::max(bound, prize[i] - weight * g);
-    return out.best >= 0 && best_score >= bound;
+    if (reached_now) top = top_unreached();
+    // costs only grow from here: a goal not reached yet scores at most its prize - weight * g
+    return out.best >= 0 && best_score >= top - weight * g;
   };
   Tree tree;
   bool stopped = false;
