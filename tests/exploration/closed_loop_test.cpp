@@ -181,5 +181,86 @@ TEST(ClosedLoop, StallWatchdogStaysQuietWhileTheVehicleProgresses) {
   EXPECT_EQ(o.stalls, 0u);
 }
 
+// A square ring of 3 m corridors around a 10 m block, and a band across its west corridor
+// (x < 3, 6 <= y <= 7) that the vehicle is never let into, as a safety filter holds a vehicle
+// in front of a passage its margins do not admit while the planner's clearance does.
+struct RingRun {
+  double coverage = 0, t_done = -1, max_path_in_no_go = -1e9;
+  int stuck = 0, no_go_balls = 0;
+  size_t paths_checked = 0;
+};
+
+RingRun ring_with_held_band(double stuck_s, double t_max) {
+  const test::World w{{test::Box{{0, 0, 0}, {16, 3, 3}}, test::Box{{13, 0, 0}, {16, 16, 3}},
+                       test::Box{{0, 13, 0}, {16, 16, 3}}, test::Box{{0, 0, 0}, {3, 16, 3}}}};
+  auto held = [](const Vec3& q) { return q[0] < 3 && q[1] >= 6 && q[1] <= 7; };
+  ExplorerParams p;
+  p.stuck_s = stuck_s;
+  Explorer ex(p);
+  RingRun o;
+  Vec3 pos{1.5, 1.5, 1.5}, last_scan_pos = pos;
+  double yaw = 0;
+  size_t replans = 0;
+  const double dt = 0.02;
+  for (int i = 0; i * dt < t_max; ++i) {
+    test::SyntheticScan scan;
+    cavern_scan sc{};
+    if (i % 5 == 0) {
+      scan = test::make_scan(w, last_scan_pos, pos, 450);
+      sc = scan.scan();
+      last_scan_pos = pos;
+    }
+    const Command c = ex.step(i * dt, pos, yaw, i % 5 == 0 ? &sc : nullptr);
+    if (c.done) {
+      o.t_done = i * dt;
+      break;
+    }
+    if (ex.replans() != replans) {
+      // a path planned from pos: no cell of it inside a no-go ball that does not hold pos
+      replans = ex.replans();
+      const auto& path = ex.path();
+      for (const Vec3& ball : ex.no_go()) {
+        if (dist(pos, ball) <= p.no_go_radius_m) continue;
+        for (size_t k = 1; k < path.size(); ++k)
+          o.max_path_in_no_go = std::max(o.max_path_in_no_go, p.no_go_radius_m - dist(path[k], ball));
+      }
+      if (!ex.no_go().empty() && !path.empty()) ++o.paths_checked;
+    }
+    Vec3 next = pos;
+    for (int a = 0; a < 3; ++a) next[a] += c.v[a] * dt;
+    if (!held(next)) pos = next;
+    yaw += c.v[3] * dt;
+  }
+  const auto grid = test::free_grid(w, 0.2, 0.25);
+  size_t known = 0;
+  for (const auto& g : grid) known += ex.map().known(g) ? 1 : 0;
+  o.coverage = static_cast<double>(known) / static_cast<double>(grid.size());
+  const auto j = nlohmann::json::parse(ex.diagnostics_json());
+  o.stuck = j["blacklist_reasons"]["stuck"].get<int>();
+  o.no_go_balls = j["no_go_balls"].get<int>();
+  std::printf("%s\n", j["blacklist_reasons"].dump().c_str());
+  std::printf("%s\n", j["replan_reasons"].dump().c_str());
+  std::printf("ring, stuck_s %.0f: coverage %.4f, done at %.1f s, stuck %d, no-go balls %d, "
+              "paths checked %zu\n",
+              stuck_s, o.coverage, o.t_done, o.stuck, o.no_go_balls, o.paths_checked);
+  return o;
+}
+
+// Without the stuck watchdog the explorer keeps sending the vehicle at the band; with it the
+// passage becomes no-go, the planner goes round the ring, covers it and is done, and no path
+// planned after enters a no-go ball.
+TEST(ClosedLoop, NoGoZonesRouteAroundAPassageTheVehicleIsHeldAt) {
+  const RingRun off = ring_with_held_band(0, 200), on = ring_with_held_band(5, 200);
+  EXPECT_EQ(off.stuck, 0);
+  EXPECT_EQ(off.no_go_balls, 0);
+  EXPECT_GE(on.stuck, 1);
+  EXPECT_GE(on.no_go_balls, 1);
+  EXPECT_GT(on.paths_checked, 0u);
+  EXPECT_LT(on.max_path_in_no_go, 0.0) << "a path entered a no-go ball";
+  EXPECT_GT(on.t_done, 0) << "never reported done";
+  EXPECT_GE(on.coverage, 0.95);
+  EXPECT_LT(off.coverage, on.coverage - 0.05) << "the band was not in the way";
+}
+
 }  // namespace
 }  // namespace cavern::explore

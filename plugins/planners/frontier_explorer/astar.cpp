@@ -66,11 +66,16 @@ AStar::AStar(const OccupancyQuery& q, const AStarParams& p)
   for (const auto& e : b) ball_dist_.push_back(e.first);
 }
 
-CellState AStar::state(const GridKey& k) {
-  if (!p_.memo_states) return q_.state(k);
+uint8_t AStar::state_bits(const GridKey& k) {
+  auto read = [&] {
+    const uint64_t pk = pack(k);
+    const bool no_go = p_.no_go && !p_.no_go->empty() && p_.no_go->count(pk) != 0;
+    return static_cast<uint8_t>(static_cast<uint8_t>(q_.state(k)) | (no_go ? 4 : 0));
+  };
+  if (!p_.memo_states) return read();
   uint8_t& s = states_[pack(k)];
-  if (s == 0) s = static_cast<uint8_t>(static_cast<uint8_t>(q_.state(k)) + 1);
-  return static_cast<CellState>(s - 1);
+  if (s == 0) s = static_cast<uint8_t>(read() + 8);  // bit 3: read
+  return static_cast<uint8_t>(s & 7);
 }
 
 int AStar::clearance_class(const GridKey& k, bool relaxed) {
@@ -96,8 +101,9 @@ int AStar::clearance_class(const GridKey& k, bool relaxed) {
 }
 
 int AStar::traversable(const GridKey& k, const Vec3& start, const std::vector<Vec3>& goals) {
-  const CellState s = state(k);
-  if (s == CellState::Occupied) return 0;
+  const uint8_t bits = state_bits(k);
+  const CellState s = static_cast<CellState>(bits & 3);
+  if (s == CellState::Occupied || (bits & 4)) return 0;
   const Vec3 c = q_.center(k);
   const bool near_start = dist(c, start) <= p_.start_relax_m;
   if (s == CellState::Unknown && !near_start &&

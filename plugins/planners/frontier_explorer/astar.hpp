@@ -17,6 +17,7 @@
 
 #include <functional>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "planners/frontier_explorer/grid.hpp"
@@ -33,6 +34,9 @@ struct AStarParams {
   double tight_clearance_m = 0.0;  // > 0 and < clearance_m: narrower cells allowed, at a cost
   double tight_cost = 3.0;         // step cost factor (>= 1) into such a cell
   bool memo_states = true;  // false: read the map at every lookup (bench_astar's baseline)
+  // Cells (packed keys) that are never traversable whatever the map says: the explorer's
+  // no-go zones, passages the vehicle was held in front of (explorer.hpp). Not owned.
+  const std::unordered_set<uint64_t>* no_go = nullptr;
 };
 
 struct AStarResult {
@@ -90,7 +94,9 @@ class AStar {
   void extract(const Tree& tree, uint64_t to, const Vec3& start, AStarResult& res) const;
   // The map's state of k, looked up once per AStar object (the map does not change while it
   // lives): a clearance check reads a ball of ~300 cells and neighbouring cells' balls overlap.
-  CellState state(const GridKey& k);
+  CellState state(const GridKey& k) { return static_cast<CellState>(state_bits(k) & 3); }
+  // state(k) in bits 0-1, bit 2 set if k is a no-go cell (one memo lookup for both)
+  uint8_t state_bits(const GridKey& k);
   const OccupancyQuery& q_;
   AStarParams p_;
   bool tight_;
@@ -98,7 +104,7 @@ class AStar {
   std::vector<double> ball_dist_;  // cube distance of each ball_ cell (ascending)
   std::unordered_map<uint64_t, uint8_t, PackedHash>
       cache_;  // bits 0-1: class + 1 (0 = not computed); bits 2-3: relaxed class + 1
-  std::unordered_map<uint64_t, uint8_t, PackedHash> states_;  // CellState + 1 (0 = not read)
+  std::unordered_map<uint64_t, uint8_t, PackedHash> states_;  // state_bits + 8 (0 = not read)
 };
 
 // Distance from a point to the cube of cell k.

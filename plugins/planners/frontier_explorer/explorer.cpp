@@ -97,6 +97,8 @@ bool Explorer::replan(double t, const Vec3& pos) {
   ap.goal_tolerance_m = p_.goal_tolerance_m;
   ap.goal_relax_m = p_.goal_tolerance_m + 0.2;
   ap.max_expansions = static_cast<size_t>(p_.max_expansions);
+  const std::unordered_set<uint64_t> no_go = no_go_cells(pos);
+  ap.no_go = &no_go;
   AStar astar(*map_, ap);
   bool ok = false, trapped = false;
   int tries = 0;
@@ -208,6 +210,51 @@ bool Explorer::stalled(double t) {
   return t - stall_t0_ > p_.stall_s;
 }
 
+bool Explorer::stuck(double t, const Vec3& pos) {
+  if (p_.stuck_s <= 0 || tracker_.empty()) {
+    stuck_watching_ = false;
+    return false;
+  }
+  if (!stuck_watching_ || dist(pos, stuck_anchor_) > p_.stuck_radius_m) {
+    stuck_watching_ = true;
+    stuck_anchor_ = pos;
+    stuck_t0_ = t;
+    return false;
+  }
+  if (t - stuck_t0_ <= p_.stuck_s) return false;
+  // balls along the spline ahead, the first one just clear of the vehicle's closest sample
+  const auto& s = tracker_.samples();
+  const double r = p_.no_go_radius_m;
+  const double s0 = tracker_.closest_s();
+  double next = s0 + r + 0.2;
+  for (size_t i = tracker_.closest_index(); i < s.size() && next <= s0 + p_.no_go_length_m + r;
+       ++i)
+    if (s[i].s >= next) {
+      no_go_.push_back(s[i].p);
+      next += r;
+    }
+  stuck_watching_ = false;
+  return true;
+}
+
+std::unordered_set<uint64_t> Explorer::no_go_cells(const Vec3& pos) const {
+  std::unordered_set<uint64_t> cells;
+  const double r = p_.no_go_radius_m;
+  const double res = map_->resolution();
+  const int n = static_cast<int>(std::ceil(r / res));
+  for (const Vec3& c : no_go_) {
+    if (dist(pos, c) <= r) continue;
+    const GridKey kc = map_->key(c);
+    for (int x = -n; x <= n; ++x)
+      for (int y = -n; y <= n; ++y)
+        for (int z = -n; z <= n; ++z) {
+          const GridKey k = kc + GridKey{x, y, z};
+          if (dist(map_->center(k), c) <= r) cells.insert(pack(k));
+        }
+  }
+  return cells;
+}
+
 Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan* scan) {
   Command cmd;
   if (scan) {
@@ -229,19 +276,25 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     return cmd;
   }
   ReplanReason why = ReplanReason::None;
+  bool held = false;  // the stuck watchdog fired (it replans as a stall does)
   if (!has_path_) {
+    stuck_watching_ = false;
     if (tally_.scans > 0 && t - last_attempt_t_ >= p_.retry_s)
       why = replans_ == 0 ? ReplanReason::Initial : ReplanReason::Retry;
   } else {
     if (!tracker_.empty()) tracker_.update(pos, p_.carrot_distance_m, 6.0, p_.carrot_max_chord_m);
     why = replan_reason(true, t, path_t0_, tracker_.remaining_m(), blocked_, p_);
     if (why == ReplanReason::None && stalled(t)) why = ReplanReason::Stalled;
+    if (why == ReplanReason::None && stuck(t, pos)) {
+      why = ReplanReason::Stalled;
+      held = true;
+    }
   }
   if (why != ReplanReason::None) {
     if (why == ReplanReason::NearEnd && frontiers_.contains(map_->key(target_)))
       give_up(target_, kUnresolved);  // got there and it is still a frontier
     if (why == ReplanReason::Stalled) {
-      give_up(target_, kStalled);
+      give_up(target_, held ? kStuck : kStalled);
       stall_watching_ = false;
     }
     ++reason_count_[static_cast<int>(why)];
@@ -308,7 +361,9 @@ std::string Explorer::diagnostics_json() const {
            {"no_path", blacklist_why_[kNoPath]},
            {"exhausted", blacklist_why_[kExhausted]},
            {"unresolved", blacklist_why_[kUnresolved]},
-           {"stalled", blacklist_why_[kStalled]}}},
+           {"stalled", blacklist_why_[kStalled]},
+           {"stuck", blacklist_why_[kStuck]}}},
+         {"no_go_balls", no_go_.size()},
          {"replans", replans_},
          {"replan_reasons", reasons},
          {"planning",

@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <memory>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "planners/frontier_explorer/astar.hpp"
@@ -70,6 +71,16 @@ struct ExplorerParams {
   double blacklist_radius_m = 1.0;
   double stall_s = 0;             // 0 = off: give up a target after this long without progress
   double stall_progress_m = 1.0;  // progress: the path left to the target shrinks this much
+  // No-go zones (0 = off): once the vehicle has stayed within stuck_radius_m of one point for
+  // stuck_s while it had a path (held by the safety filter in front of a passage the planner's
+  // clearance admits and the filter does not), balls of no_go_radius_m along the next
+  // no_go_length_m of the spline ahead of it are never traversable again, and the target is
+  // given up. Whatever the target: a planner cycling through targets beyond one passage
+  // restarts the stall watchdog each time, not this one.
+  double stuck_s = 0;
+  double stuck_radius_m = 1.0;
+  double no_go_radius_m = 0.5;
+  double no_go_length_m = 2.0;
   int done_after_failures = 3;
   int min_scans_before_done = 5;
   bool yaw_to_heading = true;
@@ -111,6 +122,7 @@ class Explorer {
   size_t replans() const { return replans_; }
   size_t replans_for(ReplanReason r) const { return reason_count_[static_cast<int>(r)]; }
   bool done() const { return done_; }
+  const std::vector<Vec3>& no_go() const { return no_go_; }  // no-go ball centres (stuck_s)
   double mapping_cpu_s() const { return tally_.cpu_s; }
   double planning_cpu_s() const { return plan_cpu_s_; }
   size_t scans() const { return tally_.scans; }
@@ -140,6 +152,14 @@ class Explorer {
   Vec3 stall_target_{};
   double stall_best_m_ = 0, stall_t0_ = 0;
   bool stall_watching_ = false;
+  // stuck watchdog (stuck_s) and the no-go zones it left: ball centres, and their cells
+  Vec3 stuck_anchor_{};
+  double stuck_t0_ = 0;
+  bool stuck_watching_ = false;
+  std::vector<Vec3> no_go_;
+  bool stuck(double t, const Vec3& pos);
+  // The cells of the no-go balls that do not hold pos (a vehicle inside one can leave it).
+  std::unordered_set<uint64_t> no_go_cells(const Vec3& pos) const;
   int failures_ = 0;
   size_t replans_ = 0, reason_count_[kReplanReasons] = {};
   MapTally tally_;  // scans inserted, rays, mapping CPU (insertion + frontier update)
@@ -147,9 +167,10 @@ class Explorer {
   double frontier_cpu_s_ = 0;
   size_t astar_calls_ = 0, astar_expansions_ = 0;
   // why targets were given up: no traversable cell near it, A* found none, A* ran out of
-  // expansions, reached and still a frontier, no progress towards it for stall_s
-  enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled };
-  size_t blacklist_why_[5] = {0, 0, 0, 0, 0};
+  // expansions, reached and still a frontier, no progress towards it for stall_s, the
+  // vehicle held in place for stuck_s on the way to it
+  enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled, kStuck };
+  size_t blacklist_why_[6] = {0, 0, 0, 0, 0, 0};
   void give_up(const Vec3& target, int why) {
     blacklist_.push_back(target);
     ++blacklist_why_[why];

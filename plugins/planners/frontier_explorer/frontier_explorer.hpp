@@ -76,6 +76,14 @@
 //                                to it has not become stall_progress_m shorter for this long
 //                                (replans to the same target do not restart the clock)
 //   stall_progress_m      [m]    > 0, default 1
+//   stuck_s               [s]    >= 0, default 0 (off): once the vehicle has stayed within
+//                                stuck_radius_m of one point this long while it had a path
+//                                (whatever the target), give the target up and make balls of
+//                                no_go_radius_m along the next no_go_length_m of the spline
+//                                ahead untraversable for A* (no-go zones; explorer.hpp)
+//   stuck_radius_m        [m]    > 0, default 1
+//   no_go_radius_m        [m]    > 0, default 0.5
+//   no_go_length_m        [m]    > 0, default 2
 //   done_after_failures          integer >= 1, default 3
 //   min_scans_before_done        integer >= 0, default 5
 //   yaw_to_heading               boolean, default true
@@ -87,7 +95,8 @@
 // diagnostics() (stored once at the end of a run):
 //   {"done", "path": [[x,y,z]...] (<= ~100), "spline": [...] (<= ~100), "carrot", "target",
 //    "clusters": [{"c": [x,y,z], "n": cells}] (the 20 best of the last replan), "frontiers",
-//    "blacklisted", "blacklist_reasons": {"goal_infeasible","no_path","exhausted","unresolved","stalled"},
+//    "blacklisted", "blacklist_reasons": {"goal_infeasible","no_path","exhausted","unresolved","stalled",
+//    "stuck"}, "no_go_balls",
 //    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry","stalled"},
 //    "map": {"resolution_m","nodes","memory_bytes"},
 //    "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","frontier_cpu_s",
@@ -140,6 +149,10 @@ class FrontierExplorer {
     double blacklist_radius_m = 1.0;
     double stall_s = 0;
     double stall_progress_m = 1.0;
+    double stuck_s = 0;
+    double stuck_radius_m = 1.0;
+    double no_go_radius_m = 0.5;
+    double no_go_length_m = 2.0;
     int done_after_failures = 3;
     int min_scans_before_done = 5;
     bool yaw_to_heading = true;

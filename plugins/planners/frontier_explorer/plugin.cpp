@@ -75,6 +75,16 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
       number("stall_progress_m", &P::stall_progress_m, "m",
              "how much shorter the path left to the target must become to count as progress",
              positive()),
+      number("stuck_s", &P::stuck_s, "s",
+             "once the vehicle has stayed within stuck_radius_m of a point this long with a "
+             "path, give the target up and mark the next no_go_length_m of the path no-go "
+             "(0 = off)",
+             non_negative()),
+      number("stuck_radius_m", &P::stuck_radius_m, "m", "how far the held vehicle may wander",
+             positive()),
+      number("no_go_radius_m", &P::no_go_radius_m, "m", "radius of the no-go balls", positive()),
+      number("no_go_length_m", &P::no_go_length_m, "m",
+             "length of the path ahead of a held vehicle covered by no-go balls", positive()),
       integer("done_after_failures", &P::done_after_failures, "",
               "replans without a reachable cluster before done", Range{1, 1000, false, false}),
       integer("min_scans_before_done", &P::min_scans_before_done, "",
@@ -122,6 +132,10 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.blacklist_radius_m = p.blacklist_radius_m;
   e.stall_s = p.stall_s;
   e.stall_progress_m = p.stall_progress_m;
+  e.stuck_s = p.stuck_s;
+  e.stuck_radius_m = p.stuck_radius_m;
+  e.no_go_radius_m = p.no_go_radius_m;
+  e.no_go_length_m = p.no_go_length_m;
   e.done_after_failures = p.done_after_failures;
   e.min_scans_before_done = p.min_scans_before_done;
   e.yaw_to_heading = p.yaw_to_heading;
