@@ -75,7 +75,9 @@ struct ExplorerParams {
   // stuck_s while it had a path (held by the safety filter in front of a passage the planner's
   // clearance admits and the filter does not), balls of no_go_radius_m along the next
   // no_go_length_m of the spline ahead of it are never traversable again, and the target is
-  // given up. Whatever the target: a planner cycling through targets beyond one passage
+  // given up. The ball centres are spline samples every no_go_radius_m from no_go_radius_m +
+  // 0.2 m past the closest sample to no_go_length_m + no_go_radius_m (4 balls by default,
+  // covering 0.2-2.7 m ahead). Whatever the target: a planner cycling through targets beyond one passage
   // restarts the stall watchdog each time, not this one.
   double stuck_s = 0;
   double stuck_radius_m = 1.0;
