@@ -67,13 +67,13 @@ AStar::AStar(const OccupancyQuery& q, const AStarParams& p)
 }
 
 uint8_t AStar::state_bits(const GridKey& k) {
+  const uint64_t pk = pack(k);
   auto read = [&] {
-    const uint64_t pk = pack(k);
     const bool no_go = p_.no_go && !p_.no_go->empty() && p_.no_go->count(pk) != 0;
     return static_cast<uint8_t>(static_cast<uint8_t>(q_.state(k)) | (no_go ? 4 : 0));
   };
   if (!p_.memo_states) return read();
-  uint8_t& s = states_[pack(k)];
+  uint8_t& s = states_[pk];
   if (s == 0) s = static_cast<uint8_t>(read() + 8);  // bit 3: read
   return static_cast<uint8_t>(s & 7);
 }
