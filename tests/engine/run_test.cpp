@@ -1,6 +1,8 @@
 // End-to-end runs through the `cavern` command: outputs, determinism, bounds, plugin faults.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "campaign/campaign.hpp"
@@ -26,6 +28,7 @@ const std::vector<std::string> kSummaryKeys = {"scenario",
                                                "min_cloud_distance_m",
                                                "min_barrier",
                                                "barrier_negative_share",
+                                               "barrier_change_m",
                                                "mean_desired_speed_mps",
                                                "mean_speed_mps",
                                                "max_speed_mps",
@@ -268,6 +271,53 @@ TEST(Run, BarrierNegativeShareCountsTheTicksBelowZero) {
   EXPECT_LT(negative, finite);
   EXPECT_DOUBLE_EQ(s["barrier_negative_share"].get<double>(),
                    static_cast<double>(negative) / static_cast<double>(finite));
+}
+
+// barrier_change_m: each change of h_T between consecutive ticks goes to one cause (scan: a
+// scan arrived; backup: the previous tick's lambda was 0; blend: otherwise), recomputed here
+// from the 100 Hz timeseries. The 10 Hz LIDAR's scans land at the ticks t = 0.1 k. On
+// wall_dash behind the robust backup the one entry below 0 comes with a scan: the one that
+// puts the floor in the cloud once the vehicle pitches to brake.
+TEST(Run, BarrierChangeSplitsTheLossOfHTByCause) {
+  TempDir dir;
+  ASSERT_EQ(run_cavern("run '" + source_path("scenarios/wall_dash.json") + "' --out '" +
+                       (dir / "robust") +
+                       "' --set /duration_s=1 --set /output/log_rate_hz=100 --quiet"
+                       R"( --set '/filters=[{"plugin":"backup","params":{"robust":true}}]')")
+                .code,
+            0);
+  const Json s = read_json(dir / "robust/summary.json");
+  auto ts = read_csv(dir / "robust/timeseries.csv");
+  const Json& b = s["barrier_change_m"];
+  ASSERT_TRUE(b.is_object());
+  const std::vector<double>&t = ts["t"], &h = ts["h_T"], &lam = ts["lambda"];
+  ASSERT_EQ(h.size(), 100u);
+  std::map<std::string, std::array<double, 4>> want;  // ticks, loss, gain, entries
+  for (size_t i = 1; i < h.size(); ++i) {
+    const double a = std::min(h[i - 1], 1.0), c = std::min(h[i], 1.0);
+    const bool scan = std::lround(t[i] * 100) % 10 == 0;
+    auto& w = want[scan ? "scan" : (lam[i - 1] == 0.0 ? "backup" : "blend")];
+    w[0] += 1;
+    w[c < a ? 1 : 2] += std::abs(c - a);
+    if (a >= 0 && c < 0) w[3] += 1;
+  }
+  double net = 0;
+  for (const char* cause : {"scan", "blend", "backup"}) {
+    SCOPED_TRACE(cause);
+    const Json& g = b[cause];
+    const auto& w = want[cause];
+    EXPECT_EQ(g["ticks"].get<double>(), w[0]);
+    EXPECT_NEAR(g["loss"].get<double>(), w[1], 1e-9);
+    EXPECT_NEAR(g["gain"].get<double>(), w[2], 1e-9);
+    EXPECT_EQ(g["entries"].get<double>(), w[3]);
+    net += g["gain"].get<double>() - g["loss"].get<double>();
+  }
+  EXPECT_EQ(b["scan"]["ticks"].get<long>(), s["scans"].get<long>());
+  EXPECT_NEAR(net, std::min(h.back(), 1.0) - std::min(h.front(), 1.0), 1e-9);
+  EXPECT_GT(b["blend"]["ticks"].get<long>(), 0);
+  EXPECT_GT(b["backup"]["ticks"].get<long>(), 0);
+  EXPECT_EQ(b["scan"]["entries"].get<long>(), 1);
+  EXPECT_EQ(b["blend"]["entries"].get<long>() + b["backup"]["entries"].get<long>(), 0);
 }
 
 // sensors.obstacles.unknown: the faces reach the filters that are named, and nothing else

@@ -129,6 +129,53 @@ class Csv {
   bool first_ = true;
 };
 
+// summary.json's barrier_change_m: where h_T is lost and regained. Each change of h_T between
+// two consecutive control ticks (both finite, clipped at kBarrierClipM from above: far from
+// everything the barrier is large and its changes say nothing about safety) goes to one cause:
+//   scan    a scan arrived at this tick, so the filters' cloud (and unknown faces) changed;
+//   blend   no scan, and the previous tick's lambda (the chain's minimum) was not 0, or was
+//           not reported: the vehicle flew a command with nominal in it for one period;
+//   backup  no scan and the previous lambda was 0: it flew the backup for that period.
+// Per cause: ticks, loss (the sum of the decreases), gain (of the increases) and entries (the
+// ticks where h_T went from >= 0 to < 0). Summed over the causes, gain - loss telescopes to
+// the change of the clipped h_T from the first tick with one to the last.
+constexpr double kBarrierClipM = 1.0;
+class BarrierBudget {
+ public:
+  void add(double h, double prev_lambda, bool scan_arrived) {
+    if (!std::isfinite(h)) return;
+    h = std::min(h, kBarrierClipM);
+    if (have_prev_) {
+      Cause& c = scan_arrived ? causes_[0] : (prev_lambda == 0.0 ? causes_[2] : causes_[1]);
+      ++c.ticks;
+      (h < prev_ ? c.loss : c.gain) += std::abs(h - prev_);
+      if (prev_ >= 0 && h < 0) ++c.entries;
+    }
+    prev_ = h;
+    have_prev_ = true;
+  }
+  Json json() const {
+    Json j = Json::object();
+    const char* names[3] = {"scan", "blend", "backup"};
+    for (int i = 0; i < 3; ++i)
+      j[names[i]] = {{"ticks", causes_[i].ticks},
+                     {"loss", causes_[i].loss},
+                     {"gain", causes_[i].gain},
+                     {"entries", causes_[i].entries}};
+    return j;
+  }
+  bool empty() const { return !have_prev_; }
+
+ private:
+  struct Cause {
+    long ticks = 0, entries = 0;
+    double loss = 0, gain = 0;
+  };
+  Cause causes_[3];
+  double prev_ = 0;
+  bool have_prev_ = false;
+};
+
 }  // namespace
 
 std::unique_ptr<PluginSet> make_plugin_set(const Scenario& sc, const PluginRegistry& reg) {
@@ -303,6 +350,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
     if (fault_msgs.size() < 20) fault_msgs.push_back(what);
   };
   double min_barrier = kNaN, min_cloud = kNaN, max_speed = 0, dist_flown = 0;
+  BarrierBudget barrier_budget;
+  double prev_lambda = kNaN;  // the chain's lambda at the previous control tick
   double sum_speed = 0, sum_des = 0, sum_interv = 0;
   long n_log = 0, n_interv = 0, n_barrier = 0, n_barrier_negative = 0;
   std::vector<double> filter_us;
@@ -537,6 +586,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
                  << '\n';
       cpu_filters += chain_cpu;
       cpu_io += traj_cpu;
+      barrier_budget.add(h_T, prev_lambda, scan != nullptr);
+      prev_lambda = lambda;
       if (std::isfinite(h_T)) {
         min_barrier = std::isnan(min_barrier) ? h_T : std::min(min_barrier, h_T);
         ++n_barrier;
@@ -675,6 +726,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   s["barrier_negative_share"] =
       n_barrier ? Json(static_cast<double>(n_barrier_negative) / static_cast<double>(n_barrier))
                 : Json(nullptr);
+  s["barrier_change_m"] = barrier_budget.empty() ? Json(nullptr) : barrier_budget.json();
   s["mean_desired_speed_mps"] = n_log ? sum_des / static_cast<double>(n_log) : 0.0;
   s["mean_speed_mps"] = n_log ? sum_speed / static_cast<double>(n_log) : 0.0;
   s["max_speed_mps"] = max_speed;
