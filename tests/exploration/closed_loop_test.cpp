@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "exploration/synthetic_world.hpp"
@@ -14,6 +15,7 @@ namespace {
 struct Outcome {
   double coverage = 0, t_done = -1, min_clearance = 1e9, max_speed = 0;
   size_t replans = 0, stalls = 0;
+  nlohmann::json diagnostics;  // the explorer's, at the end
 };
 
 // Distance to the nearest point outside the free space, by marching along 2,000 directions
@@ -32,12 +34,23 @@ double exact_clearance(const test::World& w, const Vec3& p) {
   return best;
 }
 
-Outcome explore(const test::World& w, Vec3 pos, double t_max, const ExplorerParams& p = {}) {
-  Explorer ex(p);
+// What the harness does besides moving the point along v_des.
+struct Harness {
+  // positions the point is never let into (it stays where it is), as a safety filter holds a
+  // vehicle; none when empty
+  std::function<bool(const Vec3&)> held;
+  // called after each step that replanned, with the position the plan was made from
+  std::function<void(const Explorer&, const Vec3&)> on_replan;
+};
+
+// The loop: a 10 Hz scan from the last scan's position to the current one, a 50 Hz step,
+// the point moved by v_des (unless the harness holds it), until done or t_max.
+Outcome fly(Explorer& ex, const test::World& w, Vec3 pos, double t_max, const Harness& h = {}) {
   const double dt = 0.02;
   double yaw = 0;
   Outcome o;
   Vec3 last_scan_pos = pos;
+  size_t replans = 0;
   for (int i = 0; i * dt < t_max; ++i) {
     const double t = i * dt;
     test::SyntheticScan scan;
@@ -53,9 +66,15 @@ Outcome explore(const test::World& w, Vec3 pos, double t_max, const ExplorerPara
       o.t_done = t;
       break;
     }
+    if (ex.replans() != replans) {
+      replans = ex.replans();
+      if (h.on_replan) h.on_replan(ex, pos);
+    }
     const double sp = std::sqrt(c.v[0] * c.v[0] + c.v[1] * c.v[1] + c.v[2] * c.v[2]);
     o.max_speed = std::max(o.max_speed, sp);
-    for (int a = 0; a < 3; ++a) pos[a] += c.v[a] * dt;
+    Vec3 next = pos;
+    for (int a = 0; a < 3; ++a) next[a] += c.v[a] * dt;
+    if (!h.held || !h.held(next)) pos = next;
     yaw += c.v[3] * dt;
     double clr = w.inside(pos) ? w.clearance(pos) : -1.0;
     if (clr >= 0 && clr < 0.3) clr = exact_clearance(w, pos);
@@ -67,6 +86,7 @@ Outcome explore(const test::World& w, Vec3 pos, double t_max, const ExplorerPara
   o.coverage = static_cast<double>(known) / static_cast<double>(grid.size());
   o.replans = ex.replans();
   o.stalls = ex.replans_for(ReplanReason::Stalled);
+  o.diagnostics = nlohmann::json::parse(ex.diagnostics_json());
   std::printf(
       "coverage %.4f done at %.1f s, replans %zu (near_end %zu stale %zu blocked %zu), "
       "min clearance %.4f m, mapping %.3f s cpu, planning %.3f s cpu\n",
@@ -75,6 +95,11 @@ Outcome explore(const test::World& w, Vec3 pos, double t_max, const ExplorerPara
       ex.mapping_cpu_s(), ex.planning_cpu_s());
   std::printf("%s\n", ex.diagnostics_json().substr(0, 600).c_str());
   return o;
+}
+
+Outcome explore(const test::World& w, Vec3 pos, double t_max, const ExplorerParams& p = {}) {
+  Explorer ex(p);
+  return fly(ex, w, pos, t_max);
 }
 
 TEST(ClosedLoop, BoxRoomIsFullyCoveredAndDone) {
@@ -142,18 +167,8 @@ nlohmann::json held_in_place(double stall_s) {
   ExplorerParams p;
   p.stall_s = stall_s;
   Explorer ex(p);
-  const auto w = test::l_corridor();
-  const Vec3 pos{1.5, 1.5, 1.5};
-  for (int i = 0; i * 0.02 < 60; ++i) {
-    test::SyntheticScan scan;
-    cavern_scan sc{};
-    if (i % 5 == 0) {
-      scan = test::make_scan(w, pos, pos, 450);
-      sc = scan.scan();
-    }
-    ex.step(i * 0.02, pos, 0.0, i % 5 == 0 ? &sc : nullptr);
-  }
-  return nlohmann::json::parse(ex.diagnostics_json());
+  return fly(ex, test::l_corridor(), {1.5, 1.5, 1.5}, 60, {[](const Vec3&) { return true; }, {}})
+      .diagnostics;
 }
 
 TEST(ClosedLoop, StallWatchdogGivesUpTargetsTheVehicleCannotReach) {
@@ -193,49 +208,26 @@ struct RingRun {
 RingRun ring_with_held_band(double stuck_s, double t_max) {
   const test::World w{{test::Box{{0, 0, 0}, {16, 3, 3}}, test::Box{{13, 0, 0}, {16, 16, 3}},
                        test::Box{{0, 13, 0}, {16, 16, 3}}, test::Box{{0, 0, 0}, {3, 16, 3}}}};
-  auto held = [](const Vec3& q) { return q[0] < 3 && q[1] >= 6 && q[1] <= 7; };
   ExplorerParams p;
   p.stuck_s = stuck_s;
   Explorer ex(p);
   RingRun o;
-  Vec3 pos{1.5, 1.5, 1.5}, last_scan_pos = pos;
-  double yaw = 0;
-  size_t replans = 0;
-  const double dt = 0.02;
-  for (int i = 0; i * dt < t_max; ++i) {
-    test::SyntheticScan scan;
-    cavern_scan sc{};
-    if (i % 5 == 0) {
-      scan = test::make_scan(w, last_scan_pos, pos, 450);
-      sc = scan.scan();
-      last_scan_pos = pos;
+  Harness h;
+  h.held = [](const Vec3& q) { return q[0] < 3 && q[1] >= 6 && q[1] <= 7; };
+  // a path planned from pos: no cell of it inside a no-go ball that does not hold pos
+  h.on_replan = [&](const Explorer& e, const Vec3& pos) {
+    const auto& path = e.path();
+    for (const Vec3& ball : e.no_go()) {
+      if (dist(pos, ball) <= p.no_go_radius_m) continue;
+      for (size_t k = 1; k < path.size(); ++k)
+        o.max_path_in_no_go = std::max(o.max_path_in_no_go, p.no_go_radius_m - dist(path[k], ball));
     }
-    const Command c = ex.step(i * dt, pos, yaw, i % 5 == 0 ? &sc : nullptr);
-    if (c.done) {
-      o.t_done = i * dt;
-      break;
-    }
-    if (ex.replans() != replans) {
-      // a path planned from pos: no cell of it inside a no-go ball that does not hold pos
-      replans = ex.replans();
-      const auto& path = ex.path();
-      for (const Vec3& ball : ex.no_go()) {
-        if (dist(pos, ball) <= p.no_go_radius_m) continue;
-        for (size_t k = 1; k < path.size(); ++k)
-          o.max_path_in_no_go = std::max(o.max_path_in_no_go, p.no_go_radius_m - dist(path[k], ball));
-      }
-      if (!ex.no_go().empty() && !path.empty()) ++o.paths_checked;
-    }
-    Vec3 next = pos;
-    for (int a = 0; a < 3; ++a) next[a] += c.v[a] * dt;
-    if (!held(next)) pos = next;
-    yaw += c.v[3] * dt;
-  }
-  const auto grid = test::free_grid(w, 0.2, 0.25);
-  size_t known = 0;
-  for (const auto& g : grid) known += ex.map().known(g) ? 1 : 0;
-  o.coverage = static_cast<double>(known) / static_cast<double>(grid.size());
-  const auto j = nlohmann::json::parse(ex.diagnostics_json());
+    if (!e.no_go().empty() && !path.empty()) ++o.paths_checked;
+  };
+  const Outcome f = fly(ex, w, {1.5, 1.5, 1.5}, t_max, h);
+  o.coverage = f.coverage;
+  o.t_done = f.t_done;
+  const auto& j = f.diagnostics;
   o.stuck = j["blacklist_reasons"]["stuck"].get<int>();
   o.no_go_balls = j["no_go_balls"].get<int>();
   std::printf("%s\n", j["blacklist_reasons"].dump().c_str());
