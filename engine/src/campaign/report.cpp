@@ -83,7 +83,10 @@ const std::vector<std::string>& report_metrics() {
       "min_clearance_m", "min_cloud_distance_m", "min_barrier",       "mean_desired_speed_mps",
       "mean_speed_mps",  "max_speed_mps",        "intervention_mean", "coverage",
       "explored_time_s", "distance_flown_m",     "plugin_faults",     "sim_time_s",
-      "outside_cave_s",  "barrier_negative_share"};
+      "outside_cave_s",  "barrier_negative_share",
+      // where h_T went below 0, by cause (summary.json's barrier_change_m)
+      "barrier_change_m/scan/entries", "barrier_change_m/blend/entries",
+      "barrier_change_m/backup/entries"};
   return m;
 }
 
