@@ -38,7 +38,7 @@ double exact_clearance(const test::World& w, const Vec3& p) {
 struct Harness {
   // positions the point is never let into (it stays where it is), as a safety filter holds a
   // vehicle; none when empty
-  std::function<bool(const Vec3&)> held;
+  std::function<bool(double t, const Vec3&)> held;
   // called after each step that replanned, with the position the plan was made from
   std::function<void(const Explorer&, const Vec3&)> on_replan;
 };
@@ -74,7 +74,7 @@ Outcome fly(Explorer& ex, const test::World& w, Vec3 pos, double t_max, const Ha
     o.max_speed = std::max(o.max_speed, sp);
     Vec3 next = pos;
     for (int a = 0; a < 3; ++a) next[a] += c.v[a] * dt;
-    if (!h.held || !h.held(next)) pos = next;
+    if (!h.held || !h.held(t, next)) pos = next;
     yaw += c.v[3] * dt;
     double clr = w.inside(pos) ? w.clearance(pos) : -1.0;
     if (clr >= 0 && clr < 0.3) clr = exact_clearance(w, pos);
@@ -167,7 +167,7 @@ nlohmann::json held_in_place(double stall_s) {
   ExplorerParams p;
   p.stall_s = stall_s;
   Explorer ex(p);
-  return fly(ex, test::l_corridor(), {1.5, 1.5, 1.5}, 60, {[](const Vec3&) { return true; }, {}})
+  return fly(ex, test::l_corridor(), {1.5, 1.5, 1.5}, 60, {[](double, const Vec3&) { return true; }, {}})
       .diagnostics;
 }
 
@@ -201,19 +201,20 @@ TEST(ClosedLoop, StallWatchdogStaysQuietWhileTheVehicleProgresses) {
 // in front of a passage its margins do not admit while the planner's clearance does.
 struct RingRun {
   double coverage = 0, t_done = -1, max_path_in_no_go = -1e9;
-  int stuck = 0, no_go_balls = 0;
+  int stuck = 0, no_go_balls = 0, cleared = 0;
   size_t paths_checked = 0;
 };
 
-RingRun ring_with_held_band(double stuck_s, double t_max) {
+RingRun ring_with_held_band(double stuck_s, double t_max, int clears) {
   const test::World w{{test::Box{{0, 0, 0}, {16, 3, 3}}, test::Box{{13, 0, 0}, {16, 16, 3}},
                        test::Box{{0, 13, 0}, {16, 16, 3}}, test::Box{{0, 0, 0}, {3, 16, 3}}}};
   ExplorerParams p;
   p.stuck_s = stuck_s;
+  p.no_go_clears = clears;
   Explorer ex(p);
   RingRun o;
   Harness h;
-  h.held = [](const Vec3& q) { return q[0] < 3 && q[1] >= 6 && q[1] <= 7; };
+  h.held = [](double, const Vec3& q) { return q[0] < 3 && q[1] >= 6 && q[1] <= 7; };
   // a path planned from pos: no cell of it inside a no-go ball that does not hold pos
   h.on_replan = [&](const Explorer& e, const Vec3& pos) {
     const auto& path = e.path();
@@ -230,19 +231,22 @@ RingRun ring_with_held_band(double stuck_s, double t_max) {
   const auto& j = f.diagnostics;
   o.stuck = j["blacklist_reasons"]["stuck"].get<int>();
   o.no_go_balls = j["no_go_balls"].get<int>();
+  o.cleared = j["no_go_cleared"].get<int>();
   std::printf("%s\n", j["blacklist_reasons"].dump().c_str());
   std::printf("%s\n", j["replan_reasons"].dump().c_str());
-  std::printf("ring, stuck_s %.0f: coverage %.4f, done at %.1f s, stuck %d, no-go balls %d, "
-              "paths checked %zu\n",
-              stuck_s, o.coverage, o.t_done, o.stuck, o.no_go_balls, o.paths_checked);
+  std::printf("ring, stuck_s %.0f, no_go_clears %d: coverage %.4f, done at %.1f s, stuck %d, "
+              "no-go balls %d, cleared %d, paths checked %zu\n",
+              stuck_s, clears, o.coverage, o.t_done, o.stuck, o.no_go_balls, o.cleared,
+              o.paths_checked);
   return o;
 }
 
 // Without the stuck watchdog the explorer keeps sending the vehicle at the band; with it the
 // passage becomes no-go, the planner goes round the ring, covers it and is done, and no path
-// planned after enters a no-go ball.
+// planned after enters a no-go ball. Clearing the balls where it would be done (no_go_clears)
+// costs the time to retry the targets given up (here they are reached from the other side).
 TEST(ClosedLoop, NoGoZonesRouteAroundAPassageTheVehicleIsHeldAt) {
-  const RingRun off = ring_with_held_band(0, 200), on = ring_with_held_band(5, 200);
+  const RingRun off = ring_with_held_band(0, 200, 0), on = ring_with_held_band(5, 200, 0);
   EXPECT_EQ(off.stuck, 0);
   EXPECT_EQ(off.no_go_balls, 0);
   EXPECT_GE(on.stuck, 1);
@@ -252,6 +256,41 @@ TEST(ClosedLoop, NoGoZonesRouteAroundAPassageTheVehicleIsHeldAt) {
   EXPECT_GT(on.t_done, 0) << "never reported done";
   EXPECT_GE(on.coverage, 0.95);
   EXPECT_LT(off.coverage, on.coverage - 0.05) << "the band was not in the way";
+  const RingRun again = ring_with_held_band(5, 300, 2);
+  EXPECT_GE(again.cleared, 1);
+  EXPECT_LT(again.max_path_in_no_go, 0.0) << "a path entered a no-go ball";
+  EXPECT_GT(again.t_done, on.t_done) << "retrying the targets given up costs time";
+  EXPECT_GE(again.coverage, 0.95);
+}
+
+// A passage held only for a while (60 s, as a filter holds a vehicle back until a gust has
+// passed): the no-go balls it leaves cut off the L corridor's far leg. Kept, they end the
+// exploration with that leg unseen; cleared where the explorer would report done, the
+// vehicle goes back, through once the hold is over, and covers it.
+Outcome l_with_band_held_for_a_while(int clears) {
+  ExplorerParams p;
+  p.stuck_s = 5;
+  p.no_go_clears = clears;
+  Explorer ex(p);
+  Harness h;
+  h.held = [](double t, const Vec3& q) { return t < 60 && q[0] >= 5 && q[0] <= 6; };
+  const Outcome o = fly(ex, test::l_corridor(), {1.5, 1.5, 1.5}, 300, h);
+  std::printf("L held for 60 s, no_go_clears %d: coverage %.4f, done at %.1f s, stuck "
+              "%d, no-go balls %d, cleared %d\n",
+              clears, o.coverage, o.t_done, o.diagnostics["blacklist_reasons"]["stuck"].get<int>(),
+              o.diagnostics["no_go_balls"].get<int>(), o.diagnostics["no_go_cleared"].get<int>());
+  return o;
+}
+
+TEST(ClosedLoop, ClearingNoGoZonesWhenDoneReopensAPassageHeldForAWhile) {
+  const Outcome keep = l_with_band_held_for_a_while(0), clear = l_with_band_held_for_a_while(2);
+  EXPECT_GE(keep.diagnostics["blacklist_reasons"]["stuck"].get<int>(), 1);
+  EXPECT_EQ(keep.diagnostics["no_go_cleared"].get<int>(), 0);
+  EXPECT_GT(keep.t_done, 0) << "the kept balls should leave no reachable target";
+  EXPECT_LT(keep.coverage, 0.9) << "the far leg was seen without going through";
+  EXPECT_GE(clear.diagnostics["no_go_cleared"].get<int>(), 1);
+  EXPECT_GT(clear.t_done, 0) << "never reported done";
+  EXPECT_GE(clear.coverage, 0.95);
 }
 
 }  // namespace

@@ -185,8 +185,12 @@ bool Explorer::replan(double t, const Vec3& pos) {
     if (!none_left)
       failures_ = 0;
     else if (tally_.scans >= static_cast<size_t>(p_.min_scans_before_done) &&
-             ++failures_ >= p_.done_after_failures)
-      done_ = true;
+             ++failures_ >= p_.done_after_failures) {
+      if (no_go_cleared_ < p_.no_go_clears && !no_go_.empty())
+        clear_no_go();
+      else
+        done_ = true;
+    }
   }
   const double dt = thread_cpu_s() - c0;
   plan_cpu_s_ += dt;
@@ -235,6 +239,22 @@ bool Explorer::stuck(double t, const Vec3& pos) {
     }
   stuck_watching_ = false;
   return true;
+}
+
+void Explorer::clear_no_go() {
+  no_go_.clear();
+  ++no_go_cleared_;
+  failures_ = 0;
+  size_t k = 0;
+  for (size_t i = 0; i < blacklist_.size(); ++i) {
+    const int why = blacklist_reason_[i];
+    if (why != kUnresolved) continue;
+    blacklist_[k] = blacklist_[i];
+    blacklist_reason_[k] = why;
+    ++k;
+  }
+  blacklist_.resize(k);
+  blacklist_reason_.resize(k);
 }
 
 std::unordered_set<uint64_t> Explorer::no_go_cells(const Vec3& pos) const {
@@ -364,6 +384,7 @@ std::string Explorer::diagnostics_json() const {
            {"stalled", blacklist_why_[kStalled]},
            {"stuck", blacklist_why_[kStuck]}}},
          {"no_go_balls", no_go_.size()},
+         {"no_go_cleared", no_go_cleared_},
          {"replans", replans_},
          {"replan_reasons", reasons},
          {"planning",

@@ -83,6 +83,11 @@ struct ExplorerParams {
   double stuck_radius_m = 1.0;
   double no_go_radius_m = 0.5;
   double no_go_length_m = 2.0;
+  // Up to this many times, where the explorer would report done while no-go balls exist, it
+  // clears them instead and forgets every target given up except those reached and still a
+  // frontier (held, stalled, unreachable: the hold may have been for a while, and the balls
+  // may be what cut the others off). 0: done as the balls leave it (session 22).
+  int no_go_clears = 2;
   int done_after_failures = 3;
   int min_scans_before_done = 5;
   bool yaw_to_heading = true;
@@ -159,7 +164,9 @@ class Explorer {
   double stuck_t0_ = 0;
   bool stuck_watching_ = false;
   std::vector<Vec3> no_go_;
+  int no_go_cleared_ = 0;  // times the balls were cleared instead of reporting done
   bool stuck(double t, const Vec3& pos);
+  void clear_no_go();
   // The cells of the no-go balls that do not hold pos (a vehicle inside one can leave it).
   std::unordered_set<uint64_t> no_go_cells(const Vec3& pos) const;
   int failures_ = 0;
@@ -173,8 +180,10 @@ class Explorer {
   // vehicle held in place for stuck_s on the way to it
   enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled, kStuck };
   size_t blacklist_why_[6] = {0, 0, 0, 0, 0, 0};
+  std::vector<int> blacklist_reason_;  // why each blacklist_ entry was given up
   void give_up(const Vec3& target, int why) {
     blacklist_.push_back(target);
+    blacklist_reason_.push_back(why);
     ++blacklist_why_[why];
   }
   // True once the path left to target_ has not shrunk by stall_progress_m for stall_s.

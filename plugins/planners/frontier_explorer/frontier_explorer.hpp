@@ -84,6 +84,10 @@
 //   stuck_radius_m        [m]    > 0, default 1
 //   no_go_radius_m        [m]    > 0, default 0.5
 //   no_go_length_m        [m]    > 0, default 2
+//   no_go_clears                 integer >= 0, default 2: up to this many times, where it
+//                                would report done while no-go balls exist, clear them and
+//                                forget the targets given up (except those reached and still
+//                                frontiers) instead (explorer.hpp)
 //   done_after_failures          integer >= 1, default 3
 //   min_scans_before_done        integer >= 0, default 5
 //   yaw_to_heading               boolean, default true
@@ -153,6 +157,7 @@ class FrontierExplorer {
     double stuck_radius_m = 1.0;
     double no_go_radius_m = 0.5;
     double no_go_length_m = 2.0;
+    int no_go_clears = 2;
     int done_after_failures = 3;
     int min_scans_before_done = 5;
     bool yaw_to_heading = true;

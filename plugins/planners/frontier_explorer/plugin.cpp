@@ -85,6 +85,9 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
       number("no_go_radius_m", &P::no_go_radius_m, "m", "radius of the no-go balls", positive()),
       number("no_go_length_m", &P::no_go_length_m, "m",
              "length of the path ahead of a held vehicle covered by no-go balls", positive()),
+      integer("no_go_clears", &P::no_go_clears, "",
+              "times the no-go balls and the targets given up are cleared instead of done",
+              Range{0, 1000, false, false}),
       integer("done_after_failures", &P::done_after_failures, "",
               "replans without a reachable cluster before done", Range{1, 1000, false, false}),
       integer("min_scans_before_done", &P::min_scans_before_done, "",
@@ -136,6 +139,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.stuck_radius_m = p.stuck_radius_m;
   e.no_go_radius_m = p.no_go_radius_m;
   e.no_go_length_m = p.no_go_length_m;
+  e.no_go_clears = p.no_go_clears;
   e.done_after_failures = p.done_after_failures;
   e.min_scans_before_done = p.min_scans_before_done;
   e.yaw_to_heading = p.yaw_to_heading;
