@@ -63,7 +63,7 @@ Explorer::~Explorer() = default;
 
 bool Explorer::blacklisted(const Vec3& c) const {
   for (const auto& b : blacklist_)
-    if (dist(b, c) <= p_.blacklist_radius_m) return true;
+    if (dist(b.at, c) <= p_.blacklist_radius_m) return true;
   return false;
 }
 
@@ -245,16 +245,7 @@ void Explorer::clear_no_go() {
   no_go_.clear();
   ++no_go_cleared_;
   failures_ = 0;
-  size_t k = 0;
-  for (size_t i = 0; i < blacklist_.size(); ++i) {
-    const int why = blacklist_reason_[i];
-    if (why != kUnresolved) continue;
-    blacklist_[k] = blacklist_[i];
-    blacklist_reason_[k] = why;
-    ++k;
-  }
-  blacklist_.resize(k);
-  blacklist_reason_.resize(k);
+  std::erase_if(blacklist_, [](const GivenUp& g) { return g.why != kUnresolved; });
 }
 
 std::unordered_set<uint64_t> Explorer::no_go_cells(const Vec3& pos) const {

@@ -148,7 +148,11 @@ class Explorer {
   Frontiers frontiers_;
   CarrotTracker tracker_;
   std::vector<Vec3> path_;
-  std::vector<Vec3> blacklist_;
+  struct GivenUp {
+    Vec3 at;
+    int why;  // one of the reasons below
+  };
+  std::vector<GivenUp> blacklist_;
   std::vector<Cluster> last_clusters_;
   std::vector<Cluster> clusters_;  // of the current frontier set
   bool clusters_stale_ = true;
@@ -180,10 +184,8 @@ class Explorer {
   // vehicle held in place for stuck_s on the way to it
   enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled, kStuck };
   size_t blacklist_why_[6] = {0, 0, 0, 0, 0, 0};
-  std::vector<int> blacklist_reason_;  // why each blacklist_ entry was given up
   void give_up(const Vec3& target, int why) {
-    blacklist_.push_back(target);
-    blacklist_reason_.push_back(why);
+    blacklist_.push_back({target, why});
     ++blacklist_why_[why];
   }
   // True once the path left to target_ has not shrunk by stall_progress_m for stall_s.
