@@ -133,6 +133,8 @@ class PluginsCommand : public Command {
     sub_ = app.add_subcommand("plugins", "list the plugins found: kind, version, params");
     sub_->add_option("--path", extra_, "extra plugin folders to search");
     sub_->add_flag("--json", json_, "machine-readable output");
+    sub_->add_flag("--markdown", markdown_,
+                   "parameter reference as markdown, without file paths (the README's)");
   }
   int run() override {
     PluginRegistry reg(extra_);
@@ -152,36 +154,82 @@ class PluginsCommand : public Command {
                 << "\n";
       return 0;
     }
+    if (markdown_) {
+      print_markdown(reg);
+      return 0;
+    }
     std::printf("search path:");
     for (const auto& d : reg.dirs()) std::printf(" %s", d.c_str());
     std::printf("\n");
-    for (uint32_t k = CAVERN_KIND_VEHICLE; k <= CAVERN_KIND_PLANNER; ++k) {
-      for (const auto& p : reg.plugins()) {
-        if (p.kind() != k) continue;
-        std::printf("\n%-8s %s %s  %s\n         %s\n", kind_name(k), p.name().c_str(),
-                    p.desc->version, p.desc->summary ? p.desc->summary : "", p.path.c_str());
-        Json params = Json::parse(p.desc->params_doc ? p.desc->params_doc : "[]", nullptr, false);
-        if (params.is_discarded() || !params.is_array()) {
-          std::printf("         (params documentation is not valid JSON)\n");
-          continue;
-        }
-        for (const auto& e : params) {
-          std::string def =
-              e.value("required", false) ? "required" : "default " + e["default"].dump();
-          std::string unit = e.value("unit", "");
-          std::printf("    %-22s %-10s %s; %s. %s\n", e.value("key", "").c_str(),
-                      unit.empty() ? "" : ("[" + unit + "]").c_str(), e.value("type", "").c_str(),
-                      def.c_str(), e.value("doc", "").c_str());
-        }
+    for_each_plugin(reg, [](const auto& p, const Json* params) {
+      std::printf("\n%-8s %s %s  %s\n         %s\n", kind_name(p.kind()), p.name().c_str(),
+                  p.desc->version, p.desc->summary ? p.desc->summary : "", p.path.c_str());
+      if (!params) {
+        std::printf("         (params documentation is not valid JSON)\n");
+        return;
       }
-    }
+      for (const auto& e : *params) {
+        const ParamDoc d = param_doc(e);
+        std::printf("    %-22s %-10s %s; %s. %s\n", d.key.c_str(),
+                    d.unit.empty() ? "" : ("[" + d.unit + "]").c_str(), d.type.c_str(),
+                    d.required ? "required" : ("default " + d.def).c_str(), d.doc.c_str());
+      }
+    });
     for (const auto& r : reg.rejected()) std::printf("\nrejected: %s\n", r.c_str());
     return 0;
   }
 
  private:
+  struct ParamDoc {
+    std::string key, unit, type, def, doc;
+    bool required = false;
+  };
+  static ParamDoc param_doc(const Json& e) {
+    return {e.value("key", ""), e.value("unit", ""), e.value("type", ""),
+            e.contains("default") ? e["default"].dump() : "", e.value("doc", ""),
+            e.value("required", false)};
+  }
+  // Calls f(plugin, params or nullptr if its documentation is not a JSON array), by kind.
+  template <class F>
+  static void for_each_plugin(const PluginRegistry& reg, F f) {
+    for (uint32_t k = CAVERN_KIND_VEHICLE; k <= CAVERN_KIND_PLANNER; ++k)
+      for (const auto& p : reg.plugins()) {
+        if (p.kind() != k) continue;
+        const Json params =
+            Json::parse(p.desc->params_doc ? p.desc->params_doc : "[]", nullptr, false);
+        f(p, params.is_array() ? &params : nullptr);
+      }
+  }
+  static void print_markdown(const PluginRegistry& reg) {
+    auto cell = [](std::string t) {  // a table cell: | and newlines would end it
+      std::string o;
+      for (char c : t) {
+        if (c == '|')
+          o += "\\|";
+        else
+          o += c == '\n' ? ' ' : c;
+      }
+      return o;
+    };
+    for_each_plugin(reg, [&](const auto& p, const Json* params) {
+      std::printf("\n#### `%s` (%s %s)\n\n%s\n", p.name().c_str(), kind_name(p.kind()),
+                  p.desc->version, cell(p.desc->summary ? p.desc->summary : "").c_str());
+      if (!params || params->empty()) {
+        std::printf("\nNo params.\n");
+        return;
+      }
+      std::printf("\n| param | unit | type | default | meaning |\n|---|---|---|---|---|\n");
+      for (const auto& e : *params) {
+        const ParamDoc d = param_doc(e);
+        std::printf("| `%s` | %s | %s | %s | %s |\n", d.key.c_str(), cell(d.unit).c_str(),
+                    cell(d.type).c_str(), d.required ? "required" : cell(d.def).c_str(),
+                    cell(d.doc).c_str());
+      }
+    });
+  }
   std::vector<std::string> extra_;
   bool json_ = false;
+  bool markdown_ = false;
 };
 
 class CompareCommand : public Command {

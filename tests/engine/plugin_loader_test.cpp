@@ -1,6 +1,8 @@
 // The handshake through the real dlopen path, with deliberately broken fixture libraries.
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include <cavern/sdk.hpp>
 
 #include "core/errors.hpp"
@@ -216,6 +218,34 @@ TEST(PluginLoader, ParamsAreValidatedByThePlugin) {
     EXPECT_NE(std::string(e.what()).find("s.json: /filters/0/params/nope: unknown key"),
               std::string::npos)
         << e.what();
+  }
+}
+
+// The README's parameter reference is the output of `cavern plugins --markdown` for the
+// built plugins, so a param added, renamed or re-documented in code shows up as a diff here.
+TEST(PluginLoader, TheReadmeParameterReferenceIsWhatThePluginsSay) {
+  const test::CliResult r = test::run_cavern("plugins --markdown", "CAVERN_PLUGIN_PATH=");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("#### `frontier_explorer` (planner"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find(CAVERN_SOURCE_DIR), std::string::npos) << "no file paths in the reference";
+  const std::string readme = test::read_text(test::source_path("README.md"));
+  const std::string begin = "<!-- cavern plugins --markdown: begin -->";
+  const std::string end = "<!-- cavern plugins --markdown: end -->";
+  const size_t b = readme.find(begin), e = readme.find(end);
+  ASSERT_NE(b, std::string::npos);
+  ASSERT_NE(e, std::string::npos);
+  ASSERT_LT(b, e);
+  const size_t from = b + begin.size();
+  // the first line that differs, rather than two 20 kB strings
+  std::istringstream have(readme.substr(from, e - from)), want("\n" + r.out + "\n");
+  std::string a, b_line;
+  for (int line = 1;; ++line) {
+    const bool more_have = static_cast<bool>(std::getline(have, a));
+    const bool more_want = static_cast<bool>(std::getline(want, b_line));
+    if (!more_have && !more_want) break;
+    ASSERT_EQ(more_have ? a : "(end)", more_want ? b_line : "(end)")
+        << "README.md's parameter reference is stale at its line " << line
+        << ": run bash ci/readme-params.sh";
   }
 }
 
