@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libbullet-dev libeigen3-dev libboost-dev liboctomap-dev libfcl-dev libassimp-dev
   libnanoflann-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev libfmt-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev libpng-dev
+  libcli11-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev libpng-dev
   libegl-dev libgles-dev libgl-dev libgl1-mesa-dri libegl-mesa0
   ffmpeg python3 python3-matplotlib python3-numpy parallel
 )

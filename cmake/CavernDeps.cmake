@@ -5,7 +5,6 @@ find_package(Eigen3 3.4 CONFIG REQUIRED)
 find_package(nlohmann_json 3.10 CONFIG REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
-find_package(fmt CONFIG REQUIRED)
 # Bullet: the double-precision build. Plain find_package(Bullet) finds the float libraries.
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 find_package(fcl CONFIG REQUIRED)

@@ -12,7 +12,7 @@ set_target_properties(cavern_sdk PROPERTIES EXPORT_NAME sdk)
 add_library(cavern_engine STATIC)
 target_include_directories(cavern_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(cavern_engine PUBLIC cavern_sdk Eigen3::Eigen Threads::Threads
-                      ${CMAKE_DL_LIBS} fmt::fmt PRIVATE cavern_warnings)
+                      ${CMAKE_DL_LIBS} PRIVATE cavern_warnings)
 target_compile_definitions(cavern_engine PUBLIC
   CAVERN_VERSION="${PROJECT_VERSION}"
   CAVERN_BUILD_PLUGIN_DIR="${CAVERN_PLUGIN_DIR}"
