@@ -132,9 +132,10 @@ class PluginsCommand : public Command {
   void add_to(CLI::App& app) override {
     sub_ = app.add_subcommand("plugins", "list the plugins found: kind, version, params");
     sub_->add_option("--path", extra_, "extra plugin folders to search");
-    sub_->add_flag("--json", json_, "machine-readable output");
+    CLI::Option* json = sub_->add_flag("--json", json_, "machine-readable output");
     sub_->add_flag("--markdown", markdown_,
-                   "parameter reference as markdown, without file paths (the README's)");
+                   "parameter reference as markdown, without file paths (the README's)")
+        ->excludes(json);
   }
   int run() override {
     PluginRegistry reg(extra_);
@@ -215,7 +216,7 @@ class PluginsCommand : public Command {
       std::printf("\n#### `%s` (%s %s)\n\n%s\n", p.name().c_str(), kind_name(p.kind()),
                   p.desc->version, cell(p.desc->summary ? p.desc->summary : "").c_str());
       if (!params || params->empty()) {
-        std::printf("\nNo params.\n");
+        std::printf("\n%s\n", params ? "No params." : "(params documentation is not valid JSON)");
         return;
       }
       std::printf("\n| param | unit | type | default | meaning |\n|---|---|---|---|---|\n");
@@ -226,6 +227,7 @@ class PluginsCommand : public Command {
                     cell(d.doc).c_str());
       }
     });
+    for (const auto& r : reg.rejected()) std::fprintf(stderr, "rejected: %s\n", r.c_str());
   }
   std::vector<std::string> extra_;
   bool json_ = false;
