@@ -186,9 +186,9 @@ class PluginsCommand : public Command {
     bool required = false;
   };
   static ParamDoc param_doc(const Json& e) {
-    return {e.value("key", ""), e.value("unit", ""), e.value("type", ""),
-            e.contains("default") ? e["default"].dump() : "", e.value("doc", ""),
-            e.value("required", false)};
+    return {e.value("key", ""),  e.value("unit", ""),
+            e.value("type", ""), e.contains("default") ? e["default"].dump() : "",
+            e.value("doc", ""),  e.value("required", false)};
   }
   // Calls f(plugin, params or nullptr if its documentation is not a JSON array), by kind.
   template <class F>

@@ -1,9 +1,8 @@
 // The handshake through the real dlopen path, with deliberately broken fixture libraries.
 #include <gtest/gtest.h>
 
-#include <sstream>
-
 #include <cavern/sdk.hpp>
+#include <sstream>
 
 #include "core/errors.hpp"
 #include "core/plugins.hpp"
