@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 #include <set>
+#include <unordered_set>
 
 #include "planners/frontier_explorer/astar.hpp"
 #include "planners/frontier_explorer/explorer.hpp"
@@ -128,6 +129,35 @@ TEST(Frontiers, ClustersSeparateRegions) {
   size_t total = 0;
   for (const auto& c2 : rc) total += c2.size;
   EXPECT_EQ(total, 50u);
+}
+
+// Excluded cells (the explorer's dead frontiers) neither seed nor join a cluster; the rest
+// cluster as if the excluded ones were not frontiers.
+TEST(Frontiers, ExcludedCellsAreLeftOutOfTheClusters) {
+  OctoMapper m(map_params());
+  for (int x = 0; x < 3; ++x)
+    for (int y = 0; y < 3; ++y) {
+      m.set_cell({x, y, 0}, CellState::Free);
+      m.set_cell({x + 40, y, 0}, CellState::Free);
+    }
+  Frontiers f;
+  f.update(m, m.take_changed());
+  std::unordered_set<uint64_t, PackedHash> dead;
+  for (int x = 0; x < 3; ++x)
+    for (int y = 0; y < 3; ++y) dead.insert(pack({x, y, 0}));
+  auto c = f.clusters(m, {1.5, 1}, &dead);
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c[0].size, 9u);
+  EXPECT_NEAR(c[0].centroid[0], 8.3, 1e-9);
+  // half of the other region too: what is left is one cluster of the other cells
+  for (int y = 0; y < 2; ++y) dead.insert(pack({40, y, 0}));
+  dead.insert(pack({99, 99, 99}));  // not a frontier: ignored
+  c = f.clusters(m, {1.5, 1}, &dead);
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c[0].size, 7u);
+  for (const GridKey& k : c[0].members) EXPECT_EQ(dead.count(pack(k)), 0u);
+  EXPECT_EQ(f.size(), 18u) << "the frontier set itself is unchanged";
+  EXPECT_EQ(f.clusters(m, {1.5, 1}).size(), 2u);
 }
 
 // A one-layer maze of free cells between occupied layers.

@@ -61,6 +61,16 @@ Explorer::Explorer(const ExplorerParams& p)
     : p_(p), map_(std::make_unique<OctoMapper>(p.map)), frontiers_(p.horizontal_frontiers) {}
 Explorer::~Explorer() = default;
 
+void Explorer::give_up(const Vec3& target, int why) {
+  blacklist_.push_back({target, why});
+  ++blacklist_why_[why];
+  if (p_.replan_log) {
+    static const char* const names[] = {"goal_infeasible", "no_path", "exhausted",
+                                        "unresolved",      "stalled", "stuck"};
+    log_.push_back({now_, std::string("give_up:") + names[why], target, 0});
+  }
+}
+
 bool Explorer::blacklisted(const Vec3& c) const {
   for (const auto& b : blacklist_)
     if (dist(b.at, c) <= p_.blacklist_radius_m) return true;
@@ -74,7 +84,8 @@ bool Explorer::replan(double t, const Vec3& pos) {
   // Clusters depend on the frontier set only, which changes with a scan: replans between two
   // scans (e.g. near_end firing again on a short path) reuse them.
   if (clusters_stale_) {
-    clusters_ = frontiers_.clusters(*map_, ClusterParams{p_.cluster_radius_m, p_.min_cluster_size});
+    clusters_ = frontiers_.clusters(*map_, ClusterParams{p_.cluster_radius_m, p_.min_cluster_size},
+                                    dead_.empty() ? nullptr : &dead_);
     clusters_stale_ = false;
   }
   const std::vector<Cluster>& cl = clusters_;
@@ -103,10 +114,13 @@ bool Explorer::replan(double t, const Vec3& pos) {
   bool ok = false, trapped = false;
   int tries = 0;
   size_t failed = 0;
-  auto take = [&](const AStarResult& r, const Vec3& goal) {
+  auto take = [&](const AStarResult& r, const Cluster& c) {
     path_ = r.path;
     tracker_.reset(catmull_rom(thin_path(path_, p_.waypoint_spacing_m), p_.spline_ds_m));
-    target_ = goal;
+    target_ = map_->center(c.target);
+    target_members_ = c.members;
+    target_resolved_ = false;
+    target_size_ = c.size;
     path_t0_ = t;
     ok = true;
   };
@@ -126,7 +140,7 @@ bool Explorer::replan(double t, const Vec3& pos) {
     astar_expansions_ += b.path.expansions;
     const bool any_feasible = std::count(b.infeasible.begin(), b.infeasible.end(), false) > 0;
     if (b.best >= 0) {
-      take(b.path, goals[b.best]);
+      take(b.path, cl[ranked[b.best].second]);
     } else if (any_feasible && b.complete && b.path.expansions < 30) {
       trapped = true;  // as below: boxed in, the targets say nothing
     }
@@ -166,7 +180,7 @@ bool Explorer::replan(double t, const Vec3& pos) {
       ++failed;
       continue;
     }
-    take(r, goal);
+    take(r, cl[i]);
     break;
   }
   last_clusters_.clear();
@@ -192,6 +206,8 @@ bool Explorer::replan(double t, const Vec3& pos) {
         done_ = true;
     }
   }
+  if (p_.replan_log)
+    log_.push_back({t, ok ? "" : ":none", ok ? target_ : pos, ok ? target_size_ : 0});
   const double dt = thread_cpu_s() - c0;
   plan_cpu_s_ += dt;
   plan_cpu_max_s_ = std::max(plan_cpu_max_s_, dt);
@@ -268,6 +284,7 @@ std::unordered_set<uint64_t> Explorer::no_go_cells(const Vec3& pos) const {
 
 Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan* scan) {
   Command cmd;
+  now_ = t;
   if (scan) {
     const InsertStats st = map_->insert(*scan);
     const double c0 = thread_cpu_s();
@@ -275,6 +292,10 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     std::vector<GridKey> changed = map_->take_changed(&occ);
     frontiers_.update(*map_, changed);
     clusters_stale_ = true;
+    if (p_.replan_log && has_path_ && !target_resolved_ && !frontiers_.contains(map_->key(target_))) {
+      target_resolved_ = true;
+      log_.push_back({t, "resolved", target_, 0});
+    }
     if (has_path_ && path_blocked(*map_, tracker_.samples(), tracker_.closest_index(), occ,
                                   p_.collision_radius_m + 0.5 * path_margin()))
       blocked_ = true;
@@ -302,8 +323,13 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     }
   }
   if (why != ReplanReason::None) {
-    if (why == ReplanReason::NearEnd && frontiers_.contains(map_->key(target_)))
+    if (why == ReplanReason::NearEnd && frontiers_.contains(map_->key(target_))) {
       give_up(target_, kUnresolved);  // got there and it is still a frontier
+      if (p_.unresolved_gives_up_cluster) {
+        for (const GridKey& k : target_members_) dead_.insert(pack(k));
+        clusters_stale_ = true;
+      }
+    }
     if (why == ReplanReason::Stalled) {
       give_up(target_, held ? kStuck : kStalled);
       stall_watching_ = false;
@@ -311,6 +337,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     ++reason_count_[static_cast<int>(why)];
     blocked_ = false;
     has_path_ = replan(t, pos);
+    if (p_.replan_log) log_.back().what.insert(0, to_string(why));
   }
   if (done_) {
     cmd.done = true;
@@ -375,6 +402,7 @@ std::string Explorer::diagnostics_json() const {
            {"stalled", blacklist_why_[kStalled]},
            {"stuck", blacklist_why_[kStuck]}}},
          {"no_go_balls", no_go_.size()},
+         {"dead_frontier_cells", dead_.size()},
          {"no_go_cleared", no_go_cleared_},
          {"replans", replans_},
          {"replan_reasons", reasons},
@@ -384,6 +412,12 @@ std::string Explorer::diagnostics_json() const {
            {"max_ms_per_replan", 1e3 * plan_cpu_max_s_},
            {"astar_calls", astar_calls_},
            {"astar_expansions", astar_expansions_}}}};
+  if (p_.replan_log) {
+    json log = json::array();
+    for (const LogEntry& l : log_)
+      log.push_back({l.t, l.what, l.at[0], l.at[1], l.at[2], l.n});
+    j["replan_log"] = std::move(log);
+  }
   tally_.diagnostics(*map_, j);
   j["mapping"]["frontier_cpu_s"] = frontier_cpu_s_;
   return j.dump();

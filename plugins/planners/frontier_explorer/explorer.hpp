@@ -69,6 +69,14 @@ struct ExplorerParams {
   double waypoint_spacing_m = 1.0;
   double spline_ds_m = 0.1;
   double blacklist_radius_m = 1.0;
+  // A target reached that is still a frontier (unresolved: a crevice or a pocket the LIDAR
+  // cannot see into from where A* can go) is given up with blacklist_radius_m around it; the
+  // cluster then re-forms around its other cells, a target a little further on is taken, and
+  // the vehicle can spend minutes visiting one pocket's cells in turn. With this, every cell
+  // of the cluster the target was taken from (as clustered then) stops counting as a
+  // frontier for good; cells that become frontiers later are not affected.
+  bool unresolved_gives_up_cluster = false;
+  bool replan_log = false;  // diagnostics: every replan and every give-up
   double stall_s = 0;             // 0 = off: give up a target after this long without progress
   double stall_progress_m = 1.0;  // progress: the path left to the target shrinks this much
   // No-go zones (0 = off): once the vehicle has stayed within stuck_radius_m of one point for
@@ -157,6 +165,18 @@ class Explorer {
   std::vector<Cluster> clusters_;  // of the current frontier set
   bool clusters_stale_ = true;
   Vec3 target_{};
+  std::vector<GridKey> target_members_;  // the cluster target_ was taken from
+  size_t target_size_ = 0;
+  bool target_resolved_ = false;  // replan_log: "resolved" was logged for target_
+  std::unordered_set<uint64_t, PackedHash> dead_;  // unresolved_gives_up_cluster
+  struct LogEntry {
+    double t;
+    std::string what;
+    Vec3 at;
+    size_t n;
+  };
+  std::vector<LogEntry> log_;
+  double now_ = 0;  // the time of the step being run (for the log)
   bool has_path_ = false, done_ = false, blocked_ = false;
   double path_t0_ = 0, last_attempt_t_ = -1e9;
   // stall watchdog: the target being watched, the shortest path left to it so far and when
@@ -184,10 +204,7 @@ class Explorer {
   // vehicle held in place for stuck_s on the way to it
   enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled, kStuck };
   size_t blacklist_why_[6] = {0, 0, 0, 0, 0, 0};
-  void give_up(const Vec3& target, int why) {
-    blacklist_.push_back({target, why});
-    ++blacklist_why_[why];
-  }
+  void give_up(const Vec3& target, int why);
   // True once the path left to target_ has not shrunk by stall_progress_m for stall_s.
   bool stalled(double t);
 };

@@ -72,6 +72,13 @@
 //   waypoint_spacing_m    [m]    > 0, default 1
 //   spline_ds_m           [m]    > 0, default 0.1
 //   blacklist_radius_m    [m]    >= 0, default 1
+//   unresolved_gives_up          "target" | "cluster", default "target": a target reached
+//                                that is still a frontier is given up with the frontiers
+//                                within blacklist_radius_m of it, or ("cluster") also with
+//                                every cell of the cluster it was taken from, which no longer
+//                                counts as a frontier (explorer.hpp)
+//   replan_log                   boolean, default false: diagnostics list every replan and
+//                                every target given up ("replan_log")
 //   stall_s               [s]    >= 0, default 0 (off): give up the target when the path left
 //                                to it has not become stall_progress_m shorter for this long
 //                                (replans to the same target do not restart the clock)
@@ -102,6 +109,11 @@
 //    "blacklisted", "blacklist_reasons": {"goal_infeasible","no_path","exhausted","unresolved","stalled",
 //    "stuck"}, "no_go_balls",
 //    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry","stalled"},
+//    "dead_frontier_cells" (unresolved_gives_up "cluster"),
+//    "replan_log" (replan_log): [[t, what, x, y, z, n]...], what = the replan's reason with
+//      the target taken (n: its cluster's size; "<reason>:none" when no target was taken,
+//      at the vehicle's position), "give_up:<why>" with the target given up, or "resolved"
+//      at the first scan after which the target being flown to is no longer a frontier,
 //    "map": {"resolution_m","nodes","memory_bytes"},
 //    "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","frontier_cpu_s",
 //                "ms_per_scan","max_ms_per_scan"},      <- cpu_s is the engine's cpu_s.mapping
@@ -151,6 +163,8 @@ class FrontierExplorer {
     double waypoint_spacing_m = 1.0;
     double spline_ds_m = 0.1;
     double blacklist_radius_m = 1.0;
+    std::string unresolved_gives_up = "target";
+    bool replan_log = false;
     double stall_s = 0;
     double stall_progress_m = 1.0;
     double stuck_s = 0;

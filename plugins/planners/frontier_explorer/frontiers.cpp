@@ -41,10 +41,16 @@ std::vector<GridKey> Frontiers::cells() const {
   return out;
 }
 
-std::vector<Cluster> Frontiers::clusters(const OccupancyQuery& q, const ClusterParams& p) const {
+std::vector<Cluster> Frontiers::clusters(
+    const OccupancyQuery& q, const ClusterParams& p,
+    const std::unordered_set<uint64_t, PackedHash>* exclude) const {
   std::vector<Cluster> out;
+  // excluded cells count as assigned: they neither seed nor join a cluster
   std::unordered_set<uint64_t, PackedHash> assigned;
   assigned.reserve(cells_.size() * 2);
+  if (exclude)
+    for (uint64_t k : *exclude)
+      if (cells_.count(k)) assigned.insert(k);
   const double r = q.resolution();
   const double lim2 = (p.radius_m / r) * (p.radius_m / r);
   for (const GridKey& seed : cells()) {

@@ -68,6 +68,13 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
       number("spline_ds_m", &P::spline_ds_m, "m", "spline discretisation", positive()),
       number("blacklist_radius_m", &P::blacklist_radius_m, "m",
              "frontiers near a given-up target are ignored", non_negative()),
+      string("unresolved_gives_up", &P::unresolved_gives_up,
+             "target: a target reached that is still a frontier is given up with the "
+             "frontiers within blacklist_radius_m; cluster: also every cell of the cluster it "
+             "was taken from, which no longer counts as a frontier",
+             {"target", "cluster"}),
+      boolean("replan_log", &P::replan_log,
+              "list every replan and every target given up in the diagnostics"),
       number("stall_s", &P::stall_s, "s",
              "give up the target after this long without stall_progress_m of progress along "
              "the path (0 = off)",
@@ -133,6 +140,8 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.waypoint_spacing_m = p.waypoint_spacing_m;
   e.spline_ds_m = p.spline_ds_m;
   e.blacklist_radius_m = p.blacklist_radius_m;
+  e.unresolved_gives_up_cluster = p.unresolved_gives_up == "cluster";
+  e.replan_log = p.replan_log;
   e.stall_s = p.stall_s;
   e.stall_progress_m = p.stall_progress_m;
   e.stuck_s = p.stuck_s;
