@@ -293,5 +293,69 @@ TEST(ClosedLoop, ClearingNoGoZonesWhenDoneReopensAPassageHeldForAWhile) {
   EXPECT_GE(clear.coverage, 0.95);
 }
 
+// unresolved_gives_up "cluster" on a hand-built map with empty scans: a free room 10 m x 3 m
+// x 2 m walled in except at its far end (x = 10 m), which stays unknown, so every target on
+// that end is reached and is still a frontier. Both modes give the end up and report done;
+// with "cluster" the cells of each cluster given up stop counting as frontiers (dead).
+// (Here the end's clusters do not re-form between visits, so both modes visit it the same
+// number of times; see the README's session-25 paper-cave runs for where the time went.)
+struct PocketRun {
+  int unresolved = 0;
+  double t_done = -1;
+  size_t frontiers0 = 0, clusters0 = 0, dead = 0, frontiers_end = 0;
+};
+
+PocketRun unresolvable_end(bool cluster) {
+  ExplorerParams p;
+  p.unresolved_gives_up_cluster = cluster;
+  Explorer ex(p);
+  OctoMapper& m = ex.map();
+  for (int x = -1; x < 50; ++x)
+    for (int y = -1; y <= 15; ++y)
+      for (int z = -1; z <= 10; ++z) {
+        const bool in = x >= 0 && y >= 0 && y < 15 && z >= 0 && z < 10;
+        m.set_cell({x, y, z}, in ? CellState::Free : CellState::Occupied);
+      }
+  PocketRun o;
+  Vec3 pos{1.0, 1.5, 1.0};
+  const cavern_scan empty{};
+  const double dt = 0.02;
+  for (int i = 0; i * dt < 120; ++i) {
+    const Command c = ex.step(i * dt, pos, 0, i % 5 == 0 ? &empty : nullptr);
+    if (i == 0) {
+      o.frontiers0 = ex.frontiers().size();
+      o.clusters0 =
+          ex.frontiers().clusters(ex.map(), {p.cluster_radius_m, p.min_cluster_size}).size();
+    }
+    if (c.done) {
+      o.t_done = i * dt;
+      break;
+    }
+    for (int a = 0; a < 3; ++a) pos[a] += c.v[a] * dt;
+  }
+  const auto j = nlohmann::json::parse(ex.diagnostics_json());
+  o.unresolved = j["blacklist_reasons"]["unresolved"].get<int>();
+  o.dead = j["dead_frontier_cells"].get<size_t>();
+  o.frontiers_end = ex.frontiers().size();
+  std::printf(
+      "unresolvable end, unresolved_gives_up %s: %zu frontier cells in %zu clusters, "
+      "%d given up unresolved, %zu dead cells, done at %.1f s\n",
+      cluster ? "cluster" : "target", o.frontiers0, o.clusters0, o.unresolved, o.dead, o.t_done);
+  return o;
+}
+
+TEST(ClosedLoop, AnUnresolvedClusterIsGivenUpWhole) {
+  const PocketRun target = unresolvable_end(false), cluster = unresolvable_end(true);
+  ASSERT_EQ(target.frontiers0, 15u * 10u) << "the far end's cells are the frontier";
+  EXPECT_GT(target.t_done, 0) << "never reported done";
+  EXPECT_GT(cluster.t_done, 0) << "never reported done";
+  EXPECT_GE(target.unresolved, 1);
+  EXPECT_EQ(target.dead, 0u);
+  // each cluster given up brings its cells: together nearly the whole end, all frontiers
+  EXPECT_EQ(static_cast<size_t>(cluster.unresolved), cluster.clusters0);
+  EXPECT_GE(cluster.dead, 8u * cluster.clusters0);
+  EXPECT_LE(cluster.dead, cluster.frontiers_end);
+}
+
 }  // namespace
 }  // namespace cavern::explore

@@ -2,10 +2,10 @@
 // clearance, the spline and the carrot, replanning triggers.
 #include <gtest/gtest.h>
 
-#include <map>
-#include <queue>
 #include <iostream>
 #include <limits>
+#include <map>
+#include <queue>
 #include <random>
 #include <set>
 #include <unordered_set>

@@ -292,7 +292,8 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     std::vector<GridKey> changed = map_->take_changed(&occ);
     frontiers_.update(*map_, changed);
     clusters_stale_ = true;
-    if (p_.replan_log && has_path_ && !target_resolved_ && !frontiers_.contains(map_->key(target_))) {
+    if (p_.replan_log && has_path_ && !target_resolved_ &&
+        !frontiers_.contains(map_->key(target_))) {
       target_resolved_ = true;
       log_.push_back({t, "resolved", target_, 0});
     }
@@ -414,8 +415,7 @@ std::string Explorer::diagnostics_json() const {
            {"astar_expansions", astar_expansions_}}}};
   if (p_.replan_log) {
     json log = json::array();
-    for (const LogEntry& l : log_)
-      log.push_back({l.t, l.what, l.at[0], l.at[1], l.at[2], l.n});
+    for (const LogEntry& l : log_) log.push_back({l.t, l.what, l.at[0], l.at[1], l.at[2], l.n});
     j["replan_log"] = std::move(log);
   }
   tally_.diagnostics(*map_, j);

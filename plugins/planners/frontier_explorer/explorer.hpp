@@ -76,7 +76,7 @@ struct ExplorerParams {
   // of the cluster the target was taken from (as clustered then) stops counting as a
   // frontier for good; cells that become frontiers later are not affected.
   bool unresolved_gives_up_cluster = false;
-  bool replan_log = false;  // diagnostics: every replan and every give-up
+  bool replan_log = false;        // diagnostics: every replan and every give-up
   double stall_s = 0;             // 0 = off: give up a target after this long without progress
   double stall_progress_m = 1.0;  // progress: the path left to the target shrinks this much
   // No-go zones (0 = off): once the vehicle has stayed within stuck_radius_m of one point for
@@ -167,7 +167,7 @@ class Explorer {
   Vec3 target_{};
   std::vector<GridKey> target_members_;  // the cluster target_ was taken from
   size_t target_size_ = 0;
-  bool target_resolved_ = false;  // replan_log: "resolved" was logged for target_
+  bool target_resolved_ = false;                   // replan_log: "resolved" was logged for target_
   std::unordered_set<uint64_t, PackedHash> dead_;  // unresolved_gives_up_cluster
   struct LogEntry {
     double t;

@@ -106,8 +106,8 @@
 // diagnostics() (stored once at the end of a run):
 //   {"done", "path": [[x,y,z]...] (<= ~100), "spline": [...] (<= ~100), "carrot", "target",
 //    "clusters": [{"c": [x,y,z], "n": cells}] (the 20 best of the last replan), "frontiers",
-//    "blacklisted", "blacklist_reasons": {"goal_infeasible","no_path","exhausted","unresolved","stalled",
-//    "stuck"}, "no_go_balls",
+//    "blacklisted", "blacklist_reasons":
+//    {"goal_infeasible","no_path","exhausted","unresolved","stalled", "stuck"}, "no_go_balls",
 //    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry","stalled"},
 //    "dead_frontier_cells" (unresolved_gives_up "cluster"),
 //    "replan_log" (replan_log): [[t, what, x, y, z, n]...], what = the replan's reason with

@@ -40,8 +40,9 @@ class Frontiers {
   // Greedy region growing over 26-connected frontier cells, seeds in key order; a cell joins
   // the current cluster if it is within radius_m of the seed. Cells in `exclude` (packed
   // keys) are left out as if they were not frontiers.
-  std::vector<Cluster> clusters(const OccupancyQuery& q, const ClusterParams& p,
-                                const std::unordered_set<uint64_t, PackedHash>* exclude = nullptr) const;
+  std::vector<Cluster> clusters(
+      const OccupancyQuery& q, const ClusterParams& p,
+      const std::unordered_set<uint64_t, PackedHash>* exclude = nullptr) const;
 
  private:
   bool horizontal_only_ = false;
