@@ -102,15 +102,24 @@ TEST(Frontiers, HorizontalOnlyIgnoresUnknownAboveAndBelow) {
   EXPECT_FALSE(Frontiers::is_frontier(m, {2, 2, 4}, true));
 }
 
-TEST(Frontiers, ClustersSeparateRegions) {
-  OctoMapper m(map_params());
-  for (int x = 0; x < 3; ++x)
-    for (int y = 0; y < 3; ++y) {
-      m.set_cell({x, y, 0}, CellState::Free);
-      m.set_cell({x + 40, y, 0}, CellState::Free);
-    }
+// Two 3 x 3 patches of free cells (all frontiers) 8 m apart, with their frontier set.
+struct TwoPatches {
+  OctoMapper m{map_params()};
   Frontiers f;
-  f.update(m, m.take_changed());
+  TwoPatches() {
+    for (int x = 0; x < 3; ++x)
+      for (int y = 0; y < 3; ++y) {
+        m.set_cell({x, y, 0}, CellState::Free);
+        m.set_cell({x + 40, y, 0}, CellState::Free);
+      }
+    f.update(m, m.take_changed());
+  }
+};
+
+TEST(Frontiers, ClustersSeparateRegions) {
+  TwoPatches two;
+  const OctoMapper& m = two.m;
+  const Frontiers& f = two.f;
   auto c = f.clusters(m, {1.5, 1});
   ASSERT_EQ(c.size(), 2u);
   EXPECT_EQ(c[0].size, 9u);
@@ -134,14 +143,9 @@ TEST(Frontiers, ClustersSeparateRegions) {
 // Excluded cells (the explorer's dead frontiers) neither seed nor join a cluster; the rest
 // cluster as if the excluded ones were not frontiers.
 TEST(Frontiers, ExcludedCellsAreLeftOutOfTheClusters) {
-  OctoMapper m(map_params());
-  for (int x = 0; x < 3; ++x)
-    for (int y = 0; y < 3; ++y) {
-      m.set_cell({x, y, 0}, CellState::Free);
-      m.set_cell({x + 40, y, 0}, CellState::Free);
-    }
-  Frontiers f;
-  f.update(m, m.take_changed());
+  TwoPatches two;
+  const OctoMapper& m = two.m;
+  const Frontiers& f = two.f;
   std::unordered_set<uint64_t, PackedHash> dead;
   for (int x = 0; x < 3; ++x)
     for (int y = 0; y < 3; ++y) dead.insert(pack({x, y, 0}));
