@@ -61,14 +61,16 @@ Explorer::Explorer(const ExplorerParams& p)
     : p_(p), map_(std::make_unique<OctoMapper>(p.map)), frontiers_(p.horizontal_frontiers) {}
 Explorer::~Explorer() = default;
 
+namespace {
+// the give-up reasons' names (Explorer's kGoalInfeasible ... kStuck), in the diagnostics
+constexpr const char* kGiveUpNames[] = {"goal_infeasible", "no_path", "exhausted",
+                                        "unresolved",      "stalled", "stuck"};
+}  // namespace
+
 void Explorer::give_up(const Vec3& target, int why) {
   blacklist_.push_back({target, why});
   ++blacklist_why_[why];
-  if (p_.replan_log) {
-    static const char* const names[] = {"goal_infeasible", "no_path", "exhausted",
-                                        "unresolved",      "stalled", "stuck"};
-    log_.push_back({now_, std::string("give_up:") + names[why], target, 0});
-  }
+  if (p_.replan_log) log_.push_back({now_, std::string("give_up:") + kGiveUpNames[why], target, 0});
 }
 
 bool Explorer::blacklisted(const Vec3& c) const {
@@ -118,7 +120,7 @@ bool Explorer::replan(double t, const Vec3& pos) {
     path_ = r.path;
     tracker_.reset(catmull_rom(thin_path(path_, p_.waypoint_spacing_m), p_.spline_ds_m));
     target_ = map_->center(c.target);
-    target_members_ = c.members;
+    if (p_.unresolved_gives_up_cluster) target_members_ = c.members;
     target_resolved_ = false;
     target_size_ = c.size;
     path_t0_ = t;
@@ -395,13 +397,6 @@ std::string Explorer::diagnostics_json() const {
          {"clusters", clusters},
          {"frontiers", frontiers_.size()},
          {"blacklisted", blacklist_.size()},
-         {"blacklist_reasons",
-          {{"goal_infeasible", blacklist_why_[kGoalInfeasible]},
-           {"no_path", blacklist_why_[kNoPath]},
-           {"exhausted", blacklist_why_[kExhausted]},
-           {"unresolved", blacklist_why_[kUnresolved]},
-           {"stalled", blacklist_why_[kStalled]},
-           {"stuck", blacklist_why_[kStuck]}}},
          {"no_go_balls", no_go_.size()},
          {"dead_frontier_cells", dead_.size()},
          {"no_go_cleared", no_go_cleared_},
@@ -413,6 +408,9 @@ std::string Explorer::diagnostics_json() const {
            {"max_ms_per_replan", 1e3 * plan_cpu_max_s_},
            {"astar_calls", astar_calls_},
            {"astar_expansions", astar_expansions_}}}};
+  json why = json::object();
+  for (int k = 0; k < kGiveUpReasons; ++k) why[kGiveUpNames[k]] = blacklist_why_[k];
+  j["blacklist_reasons"] = std::move(why);
   if (p_.replan_log) {
     json log = json::array();
     for (const LogEntry& l : log_) log.push_back({l.t, l.what, l.at[0], l.at[1], l.at[2], l.n});

@@ -70,11 +70,12 @@ struct ExplorerParams {
   double spline_ds_m = 0.1;
   double blacklist_radius_m = 1.0;
   // A target reached that is still a frontier (unresolved: a crevice or a pocket the LIDAR
-  // cannot see into from where A* can go) is given up with blacklist_radius_m around it; the
-  // cluster then re-forms around its other cells, a target a little further on is taken, and
-  // the vehicle can spend minutes visiting one pocket's cells in turn. With this, every cell
-  // of the cluster the target was taken from (as clustered then) stops counting as a
-  // frontier for good; cells that become frontiers later are not affected.
+  // cannot see into from where A* can go) is given up with blacklist_radius_m around it, and
+  // the cluster's other cells can re-form round a target a little further on. With this,
+  // every cell of the cluster the target was taken from (as clustered then) stops counting
+  // as a frontier for good; cells that become frontiers later are not affected. In the paper
+  // cave (session 25, one seed) it did not raise the coverage at 28 min: the time there went
+  // to targets resolved before they were reached, not to unresolved ones (README).
   bool unresolved_gives_up_cluster = false;
   bool replan_log = false;        // diagnostics: every replan and every give-up
   double stall_s = 0;             // 0 = off: give up a target after this long without progress
@@ -165,7 +166,7 @@ class Explorer {
   std::vector<Cluster> clusters_;  // of the current frontier set
   bool clusters_stale_ = true;
   Vec3 target_{};
-  std::vector<GridKey> target_members_;  // the cluster target_ was taken from
+  std::vector<GridKey> target_members_;  // unresolved_gives_up_cluster: target_'s cluster
   size_t target_size_ = 0;
   bool target_resolved_ = false;                   // replan_log: "resolved" was logged for target_
   std::unordered_set<uint64_t, PackedHash> dead_;  // unresolved_gives_up_cluster
@@ -202,8 +203,8 @@ class Explorer {
   // why targets were given up: no traversable cell near it, A* found none, A* ran out of
   // expansions, reached and still a frontier, no progress towards it for stall_s, the
   // vehicle held in place for stuck_s on the way to it
-  enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled, kStuck };
-  size_t blacklist_why_[6] = {0, 0, 0, 0, 0, 0};
+  enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled, kStuck, kGiveUpReasons };
+  size_t blacklist_why_[kGiveUpReasons] = {};
   void give_up(const Vec3& target, int why);
   // True once the path left to target_ has not shrunk by stall_progress_m for stall_s.
   bool stalled(double t);
