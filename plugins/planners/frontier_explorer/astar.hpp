@@ -5,7 +5,9 @@
 // start_relax_m of the start (the LIDAR cannot see the cells around the vehicle) and within
 // goal_relax_m of the goal (a frontier borders unknown space), where unknown cells are
 // allowed. Within start_relax_m the clearance is relaxed to start_clearance_m so that a
-// vehicle pushed close to a wall can still leave. With 0 < tight_clearance_m < clearance_m,
+// vehicle pushed close to a wall can still leave; a cell with only that clearance costs
+// tight_cost per step, as a tight one does, so paths keep the full clearance near the start
+// where they can (session 26: at full cost, every replan near a corner cut it at 0.3 m). With 0 < tight_clearance_m < clearance_m,
 // cells whose nearest occupied cube lies in [tight_clearance_m, clearance_m) are traversable
 // too, each step into one costing tight_cost times its length: the path keeps the full
 // clearance where it can and squeezes through narrower passages only where it must (a map
