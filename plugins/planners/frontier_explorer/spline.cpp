@@ -6,23 +6,45 @@
 
 namespace cavern::explore {
 
-std::vector<Vec3> thin_path(const std::vector<Vec3>& path, double spacing) {
+namespace {
+// distance from p to the segment a-b
+double segment_distance(const Vec3& a, const Vec3& b, const Vec3& p) {
+  const Vec3 ab = b - a;
+  const double l2 = dot(ab, ab);
+  const double w = l2 > 0 ? std::clamp(dot(p - a, ab) / l2, 0.0, 1.0) : 0.0;
+  return dist(a + w * ab, p);
+}
+}  // namespace
+
+std::vector<Vec3> thin_path(const std::vector<Vec3>& path, double spacing, double max_deviation) {
   std::vector<Vec3> out;
   if (path.empty()) return out;
-  out.push_back(path.front());
+  std::vector<size_t> kept{0};  // indices in path of the points kept
+  // would the segment from path[a] to path[b] stray beyond max_deviation from the points
+  // between them?
+  auto strays = [&](size_t a, size_t b) {
+    for (size_t j = a + 1; j < b; ++j)
+      if (segment_distance(path[a], path[b], path[j]) > max_deviation) return true;
+    return false;
+  };
   double acc = 0;
   for (size_t i = 1; i + 1 < path.size(); ++i) {
     acc += dist(path[i - 1], path[i]);
-    if (acc >= spacing) {
-      out.push_back(path[i]);
+    if (acc >= spacing || strays(kept.back(), i + 1)) {
+      kept.push_back(i);
       acc = 0;
     }
   }
   if (path.size() > 1) {
-    // drop a kept point too close to the end so the last segment is not tiny
-    if (out.size() > 1 && dist(out.back(), path.back()) < 0.5 * spacing) out.pop_back();
-    out.push_back(path.back());
+    // drop a kept point too close to the end so the last segment is not tiny, unless the
+    // segment without it would stray
+    const size_t last = path.size() - 1;
+    if (kept.size() > 1 && dist(path[kept.back()], path[last]) < 0.5 * spacing &&
+        !strays(kept[kept.size() - 2], last))
+      kept.pop_back();
+    kept.push_back(last);
   }
+  for (size_t i : kept) out.push_back(path[i]);
   return out;
 }
 
@@ -69,15 +91,6 @@ void CarrotTracker::reset(std::vector<SplineSample> samples) {
   idx_ = 0;
   carrot_ = samples_.empty() ? Vec3{} : samples_.front().p;
 }
-
-namespace {
-double segment_distance(const Vec3& a, const Vec3& b, const Vec3& p) {
-  const Vec3 ab = b - a;
-  const double l2 = dot(ab, ab);
-  const double w = l2 > 0 ? std::clamp(dot(p - a, ab) / l2, 0.0, 1.0) : 0.0;
-  return dist(a + w * ab, p);
-}
-}  // namespace
 
 double CarrotTracker::bend_speed_limit(double max_lateral_accel, double max_decel,
                                        double horizon_m, double chord_m) const {

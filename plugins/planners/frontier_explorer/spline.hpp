@@ -5,6 +5,7 @@
 #ifndef CAVERN_PLUGINS_FRONTIER_EXPLORER_SPLINE_HPP
 #define CAVERN_PLUGINS_FRONTIER_EXPLORER_SPLINE_HPP
 
+#include <limits>
 #include <vector>
 
 #include "planners/frontier_explorer/grid.hpp"
@@ -17,8 +18,12 @@ struct SplineSample {
 };
 
 // Keeps the first point, then each point at least `spacing` (m, along the path) past the last
-// one kept, and the last point.
-std::vector<Vec3> thin_path(const std::vector<Vec3>& path, double spacing);
+// one kept, and the last point; and a point wherever the straight segment from the last one
+// kept to the next would pass farther than max_deviation from the points between them (the
+// waypoints then keep the path's clearance less max_deviation: with spacing alone a segment
+// cuts the corners of the A* path).
+std::vector<Vec3> thin_path(const std::vector<Vec3>& path, double spacing,
+                            double max_deviation = std::numeric_limits<double>::infinity());
 
 // Centripetal (alpha = 0.5) Catmull-Rom spline through pts (end tangents by reflection),
 // sampled about every ds metres; passes through every point. One point gives one sample.
