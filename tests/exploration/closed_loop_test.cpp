@@ -357,5 +357,101 @@ TEST(ClosedLoop, AnUnresolvedClusterIsGivenUpWhole) {
   EXPECT_LE(cluster.dead, cluster.frontiers_end);
 }
 
+
+// Target commitment: keep_target and resolved_replan_s explore the worlds to the end as
+// without them, and keep the clearance in the corner of the L, where every replan used to cut
+// the corner (A* at full cost in the start's relaxed area, then waypoints 1 m apart: 0.07 m
+// with a resolved replan every second before session 26's fixes).
+TEST(ClosedLoop, CommittedTargetsCoverAndAreDone) {
+  ExplorerParams p;
+  p.keep_target = true;
+  p.resolved_replan_s = 2.0;
+  const Outcome room = explore(test::box_room({0, 0, 0}, {10, 7, 3}), {1.5, 1.5, 1.5}, 240, p);
+  EXPECT_GT(room.t_done, 0) << "never reported done";
+  EXPECT_GE(room.coverage, 0.97);
+  EXPECT_GT(room.min_clearance, 0.25);
+  const Outcome l = explore(test::l_corridor(), {1.5, 1.5, 1.5}, 300, p);
+  EXPECT_GT(l.t_done, 0) << "never reported done";
+  EXPECT_GE(l.coverage, 0.95);
+  EXPECT_GT(l.min_clearance, 0.25);
+  p.rank_by_path = true;
+  const Outcome lp = explore(test::l_corridor(), {1.5, 1.5, 1.5}, 300, p);
+  EXPECT_GT(lp.t_done, 0) << "never reported done";
+  EXPECT_GE(lp.coverage, 0.95);
+  EXPECT_GT(lp.min_clearance, 0.25);
+}
+
+// The replan log read back: targets taken, and whether the one flown to was resolved.
+struct LogStats {
+  int resolved = 0;         // "resolved" events
+  int after_resolved = 0;   // replans for that reason
+  int switched = 0;  // stale or blocked replans to a target > 3 m from an unresolved one
+  int kept = 0;
+  double resolved_flight_s = 0;
+};
+
+LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) {
+  Explorer ex(p);
+  const Outcome o = fly(ex, w, {1.5, 1.5, 1.5}, t_max);
+  LogStats s;
+  Vec3 target{};
+  bool has_target = false, resolved = false;
+  for (const auto& row : o.diagnostics["replan_log"]) {
+    const std::string what = row[1].get<std::string>();
+    const Vec3 at{row[2].get<double>(), row[3].get<double>(), row[4].get<double>()};
+    if (what == "resolved") {
+      ++s.resolved;
+      resolved = true;
+      continue;
+    }
+    if (what.rfind("give_up:", 0) == 0) continue;
+    if (what.rfind("after_resolved", 0) == 0) ++s.after_resolved;
+    const bool none = what.size() > 5 && what.substr(what.size() - 5) == ":none";
+    const bool rerank = what.rfind("stale", 0) == 0 || what.rfind("blocked", 0) == 0;
+    if (rerank && has_target && !resolved && !none && dist(at, target) > 3.0) ++s.switched;
+    has_target = !none;
+    if (!none) target = at;
+    resolved = false;
+  }
+  s.kept = o.diagnostics["kept_targets"].get<int>();
+  s.resolved_flight_s = o.diagnostics["resolved_flight_s"].get<double>();
+  std::printf("resolved %d, after_resolved replans %d, switched %d, kept %d, flown to resolved "
+              "targets %.1f s\n",
+              s.resolved, s.after_resolved, s.switched, s.kept, s.resolved_flight_s);
+  return s;
+}
+
+// With resolved_replan_s the point stops flying to a target soon after the target stopped
+// being a frontier: at most resolved_replan_s (and a step) per target resolved.
+TEST(ClosedLoop, ResolvedTargetsAreReplannedFromSoon) {
+  ExplorerParams p;
+  p.replan_log = true;
+  const LogStats off = log_stats(p, test::l_corridor(), 120);
+  p.resolved_replan_s = 0.5;
+  const LogStats on = log_stats(p, test::l_corridor(), 120);
+  EXPECT_EQ(off.after_resolved, 0);
+  EXPECT_GT(off.resolved_flight_s, 0) << "no target was resolved before it was reached";
+  EXPECT_GE(on.after_resolved, 1);
+  EXPECT_LE(on.resolved_flight_s, on.resolved * (p.resolved_replan_s + 0.05));
+  EXPECT_LT(on.resolved_flight_s, off.resolved_flight_s);
+}
+
+// With keep_target a stale or blocked replan goes on to the cluster of the target it had while
+// that is still a frontier; without it, re-ranking turns the point to other clusters.
+TEST(ClosedLoop, KeptTargetsAreNotSwitchedAtStaleReplans) {
+  ExplorerParams p;
+  p.replan_log = true;
+  p.replan_period_s = 1.0;  // many stale replans
+  const test::World ring{{test::Box{{0, 0, 0}, {16, 3, 3}}, test::Box{{13, 0, 0}, {16, 16, 3}},
+                          test::Box{{0, 13, 0}, {16, 16, 3}}, test::Box{{0, 0, 0}, {3, 16, 3}}}};
+  const LogStats off = log_stats(p, ring, 120);
+  p.keep_target = true;
+  const LogStats on = log_stats(p, ring, 120);
+  EXPECT_GE(off.switched, 1) << "the ring never made the ranking turn";
+  EXPECT_EQ(off.kept, 0);
+  EXPECT_GE(on.kept, 1);
+  EXPECT_LT(on.switched, off.switched);
+}
+
 }  // namespace
 }  // namespace cavern::explore

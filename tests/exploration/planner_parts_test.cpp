@@ -306,6 +306,39 @@ TEST(AStar, PathKeepsClearance) {
   EXPECT_FALSE(a2.plan(s, goal).found);
 }
 
+// Near the start the relaxed clearance lets a vehicle close to a wall leave, but costs as a
+// tight cell does: a start 0.5 m from the pillar's side, within start_relax_m of its end,
+// goes round the end at the full clearance, not at the relaxed one; a start 0.3 m from the
+// side still finds its way out.
+TEST(AStar, RelaxedCellsNearTheStartOnlyWhereNeeded) {
+  HashGrid g(0.2);
+  std::vector<GridKey> occ;
+  for (int x = -1; x <= 30; ++x)
+    for (int y = -1; y <= 20; ++y)
+      for (int z = -1; z <= 10; ++z) {
+        const bool wall = x < 0 || x >= 30 || y < 0 || y >= 20 || z < 0 || z >= 10;
+        const bool pillar = x >= 13 && x < 17 && y >= 0 && y < 14;  // x 2.6-3.4, y 0-2.8 m
+        g.set({x, y, z}, wall || pillar ? CellState::Occupied : CellState::Free);
+        if (wall || pillar) occ.push_back({x, y, z});
+      }
+  AStarParams p;  // clearance 0.45, relaxed to 0.3 within 1 m of the start
+  p.goal_tolerance_m = 0;
+  auto min_clearance = [&](const AStarResult& r) {
+    double d = 1e9;
+    for (size_t i = 1; i < r.cells.size(); ++i)
+      for (const auto& o : occ) d = std::min(d, cell_distance(g, g.center(r.cells[i]), o));
+    return d;
+  };
+  AStar a(g, p);
+  const Vec3 goal = g.center({22, 12, 5});
+  const auto r = a.plan(g.center({10, 12, 5}), goal);  // (2.1, 2.5): 0.5 m from the side
+  ASSERT_TRUE(r.found);
+  EXPECT_GE(min_clearance(r), p.clearance_m);
+  const auto close = a.plan(g.center({11, 12, 5}), goal);  // 0.3 m from the side
+  ASSERT_TRUE(close.found);
+  EXPECT_GE(min_clearance(close), p.start_clearance_m - 1e-9);
+}
+
 TEST(Spline, PassesThroughWaypointsAndIsContinuous) {
   std::vector<Vec3> pts{{0, 0, 0}, {1, 0, 0}, {2, 1, 0}, {2, 2, 1}, {0, 3, 1}};
   auto s = catmull_rom(pts, 0.05);
@@ -331,6 +364,35 @@ TEST(Spline, PassesThroughWaypointsAndIsContinuous) {
   EXPECT_EQ(thin.front()[0], 0.0);
   EXPECT_EQ(thin.back()[0], 2.05);
   EXPECT_LE(thin.size(), 5u);
+}
+
+// An A* path of 0.2 m cells round the inner corner of an L (the corner at (1, 1)): with the
+// spacing alone (1.5 m) a segment cuts the corner; with max_deviation every segment stays that
+// close to the cells it skips, so the waypoints keep the path's clearance less that much.
+TEST(Spline, ThinningKeepsTheCornersOfThePath) {
+  std::vector<Vec3> path;
+  for (int i = 0; i <= 10; ++i) path.push_back({0.2 * i, 0.5, 0});  // along y = 0.5 to x = 2
+  for (int i = 1; i <= 10; ++i) path.push_back({2.0, 0.5 + 0.2 * i, 0});  // then up x = 2
+  auto worst = [&](const std::vector<Vec3>& w) {  // farthest path cell from the polyline
+    double d = 0;
+    for (const Vec3& c : path) {
+      double best = 1e9;
+      for (size_t k = 1; k < w.size(); ++k) {
+        const Vec3 ab = w[k] - w[k - 1];
+        const double u = std::clamp(dot(c - w[k - 1], ab) / dot(ab, ab), 0.0, 1.0);
+        best = std::min(best, dist(c, w[k - 1] + u * ab));
+      }
+      d = std::max(d, best);
+    }
+    return d;
+  };
+  const auto spaced = thin_path(path, 1.5), kept = thin_path(path, 1.5, 0.1);
+  EXPECT_GT(worst(spaced), 0.3) << "the test path has no corner to cut";
+  EXPECT_LE(worst(kept), 0.1 + 1e-12);
+  EXPECT_EQ(kept.front(), path.front());
+  EXPECT_EQ(kept.back(), path.back());
+  EXPECT_NE(std::find(kept.begin(), kept.end(), Vec3{2.0, 0.5, 0}), kept.end()) << "the corner";
+  EXPECT_LE(kept.size(), 6u) << "straight runs are still thinned";
 }
 
 TEST(Carrot, NeverMovesBackwards) {

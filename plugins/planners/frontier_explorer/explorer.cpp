@@ -23,6 +23,8 @@ const char* to_string(ReplanReason r) {
       return "retry";
     case ReplanReason::Stalled:
       return "stalled";
+    case ReplanReason::AfterResolved:
+      return "after_resolved";
   }
   return "?";
 }
@@ -79,7 +81,7 @@ bool Explorer::blacklisted(const Vec3& c) const {
   return false;
 }
 
-bool Explorer::replan(double t, const Vec3& pos) {
+bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   const double c0 = thread_cpu_s();
   ++replans_;
   last_attempt_t_ = t;
@@ -118,7 +120,7 @@ bool Explorer::replan(double t, const Vec3& pos) {
   size_t failed = 0;
   auto take = [&](const AStarResult& r, const Cluster& c) {
     path_ = r.path;
-    tracker_.reset(catmull_rom(thin_path(path_, p_.waypoint_spacing_m), p_.spline_ds_m));
+    tracker_.reset(catmull_rom(thin_path(path_, p_.waypoint_spacing_m, p_.waypoint_max_deviation_m), p_.spline_ds_m));
     target_ = map_->center(c.target);
     if (p_.unresolved_gives_up_cluster) target_members_ = c.members;
     target_resolved_ = false;
@@ -126,10 +128,25 @@ bool Explorer::replan(double t, const Vec3& pos) {
     path_t0_ = t;
     ok = true;
   };
+  if (keep && frontiers_.contains(map_->key(target_)) && !blacklisted(target_)) {
+    const GridKey tk = map_->key(target_);
+    for (const Cluster& c : cl)  // the cluster that holds the target now
+      if (std::find(c.members.begin(), c.members.end(), tk) != c.members.end()) {
+        if (blacklisted(map_->center(c.target))) break;
+        const AStarResult r = astar.plan(pos, map_->center(c.target));
+        ++astar_calls_;
+        astar_expansions_ += r.expansions;
+        if (r.found) {
+          take(r, c);
+          ++kept_targets_;
+        }
+        break;
+      }
+  }
   // With rank_by_path, a search that ran out of expansions before reaching any of the
   // candidates falls back to A* towards them in rank order (directed, it reaches farther).
-  bool directed = !p_.rank_by_path;
-  if (p_.rank_by_path && !ranked.empty()) {
+  bool directed = !p_.rank_by_path && !ok;
+  if (p_.rank_by_path && !ranked.empty() && !ok) {
     std::vector<Vec3> goals;
     std::vector<double> prize;
     for (size_t j = 0; j < ranked.size() && j < static_cast<size_t>(p_.path_candidates); ++j) {
@@ -286,6 +303,7 @@ std::unordered_set<uint64_t> Explorer::no_go_cells(const Vec3& pos) const {
 
 Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan* scan) {
   Command cmd;
+  if (has_path_ && target_resolved_) resolved_flight_s_ += t - now_;
   now_ = t;
   if (scan) {
     const InsertStats st = map_->insert(*scan);
@@ -294,10 +312,9 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     std::vector<GridKey> changed = map_->take_changed(&occ);
     frontiers_.update(*map_, changed);
     clusters_stale_ = true;
-    if (p_.replan_log && has_path_ && !target_resolved_ &&
-        !frontiers_.contains(map_->key(target_))) {
+    if (has_path_ && !target_resolved_ && !frontiers_.contains(map_->key(target_))) {
       target_resolved_ = true;
-      log_.push_back({t, "resolved", target_, 0});
+      if (p_.replan_log) log_.push_back({t, "resolved", target_, 0});
     }
     if (has_path_ && path_blocked(*map_, tracker_.samples(), tracker_.closest_index(), occ,
                                   p_.collision_radius_m + 0.5 * path_margin()))
@@ -324,6 +341,9 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
       why = ReplanReason::Stalled;
       held = true;
     }
+    if (why == ReplanReason::None && p_.resolved_replan_s > 0 && target_resolved_ &&
+        t - path_t0_ >= p_.resolved_replan_s)
+      why = ReplanReason::AfterResolved;
   }
   if (why != ReplanReason::None) {
     if (why == ReplanReason::NearEnd && frontiers_.contains(map_->key(target_))) {
@@ -339,7 +359,8 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     }
     ++reason_count_[static_cast<int>(why)];
     blocked_ = false;
-    has_path_ = replan(t, pos);
+    has_path_ = replan(t, pos, p_.keep_target && (why == ReplanReason::Stale ||
+                                                  why == ReplanReason::Blocked));
     if (p_.replan_log) log_.back().what.insert(0, to_string(why));
   }
   if (done_) {
@@ -401,6 +422,8 @@ std::string Explorer::diagnostics_json() const {
          {"dead_frontier_cells", dead_.size()},
          {"no_go_cleared", no_go_cleared_},
          {"replans", replans_},
+         {"kept_targets", kept_targets_},
+         {"resolved_flight_s", resolved_flight_s_},
          {"replan_reasons", reasons},
          {"planning",
           {{"cpu_s", plan_cpu_s_},

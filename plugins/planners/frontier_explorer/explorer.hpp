@@ -67,6 +67,7 @@ struct ExplorerParams {
   int max_targets_per_replan = 6;
   int max_expansions = 200000;
   double waypoint_spacing_m = 1.0;
+  double waypoint_max_deviation_m = 0.1;  // thin_path (spline.hpp); 1e9: spacing alone
   double spline_ds_m = 0.1;
   double blacklist_radius_m = 1.0;
   // A target reached that is still a frontier (unresolved: a crevice or a pocket the LIDAR
@@ -78,6 +79,15 @@ struct ExplorerParams {
   // to targets resolved before they were reached, not to unresolved ones (README).
   bool unresolved_gives_up_cluster = false;
   bool replan_log = false;        // diagnostics: every replan and every give-up
+  // Target commitment (both off by default; session 26). keep_target: at stale and blocked
+  // replans the cluster that holds the current target, while that is still a frontier, is
+  // tried first (directed A* to its target cell), so re-ranking does not turn the vehicle
+  // between clusters of similar score. resolved_replan_s > 0: once the target being flown to
+  // is no longer a frontier and the path is at least this old, replan at once (reason
+  // "after_resolved"); the target is not given up, and the advancing frontier beyond it can
+  // be taken again.
+  bool keep_target = false;
+  double resolved_replan_s = 0;
   double stall_s = 0;             // 0 = off: give up a target after this long without progress
   double stall_progress_m = 1.0;  // progress: the path left to the target shrinks this much
   // No-go zones (0 = off): once the vehicle has stayed within stuck_radius_m of one point for
@@ -104,8 +114,8 @@ struct ExplorerParams {
   double max_yaw_rate = 1.5;  // rad/s
 };
 
-enum class ReplanReason { None, Initial, NearEnd, Stale, Blocked, Retry, Stalled };
-inline constexpr int kReplanReasons = 7;
+enum class ReplanReason { None, Initial, NearEnd, Stale, Blocked, Retry, Stalled, AfterResolved };
+inline constexpr int kReplanReasons = 8;
 const char* to_string(ReplanReason r);
 
 // The replanning rule on its own (tests): which trigger fires, in priority order
@@ -142,10 +152,13 @@ class Explorer {
   double mapping_cpu_s() const { return tally_.cpu_s; }
   double planning_cpu_s() const { return plan_cpu_s_; }
   size_t scans() const { return tally_.scans; }
+  size_t kept_targets() const { return kept_targets_; }
+  double resolved_flight_s() const { return resolved_flight_s_; }
   std::string diagnostics_json() const;
 
  private:
-  bool replan(double t, const Vec3& pos);
+  // keep: try the cluster holding the current target first (keep_target)
+  bool replan(double t, const Vec3& pos, bool keep = false);
   bool blacklisted(const Vec3& p) const;
   // the least margin a path may keep: the tight one when it is on
   double path_margin() const {
@@ -168,7 +181,9 @@ class Explorer {
   Vec3 target_{};
   std::vector<GridKey> target_members_;  // unresolved_gives_up_cluster: target_'s cluster
   size_t target_size_ = 0;
-  bool target_resolved_ = false;                   // replan_log: "resolved" was logged for target_
+  bool target_resolved_ = false;  // target_ has stopped being a frontier since it was taken
+  double resolved_flight_s_ = 0;  // time with a path to a resolved target
+  size_t kept_targets_ = 0;       // keep_target: replans that kept the target's cluster
   std::unordered_set<uint64_t, PackedHash> dead_;  // unresolved_gives_up_cluster
   struct LogEntry {
     double t;

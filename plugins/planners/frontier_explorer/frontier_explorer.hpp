@@ -70,6 +70,9 @@
 //   max_targets_per_replan       integer >= 1, default 6: A* attempts per replan
 //   max_expansions               integer >= 1000, default 200000: per A* call
 //   waypoint_spacing_m    [m]    > 0, default 1
+//   waypoint_max_deviation_m [m] >= 0, default 0.1: a waypoint is also kept where the
+//                                segment past it would stray this far from the A* path (1e9:
+//                                spacing alone, before session 26)
 //   spline_ds_m           [m]    > 0, default 0.1
 //   blacklist_radius_m    [m]    >= 0, default 1
 //   unresolved_gives_up          "target" | "cluster", default "target": a target reached
@@ -79,6 +82,12 @@
 //                                counts as a frontier (explorer.hpp)
 //   replan_log                   boolean, default false: diagnostics list every replan and
 //                                every target given up ("replan_log")
+//   keep_target                  boolean, default false: at stale and blocked replans, the
+//                                cluster holding the current target (while it is still a
+//                                frontier) is tried first (explorer.hpp)
+//   resolved_replan_s     [s]    >= 0, default 0 (off): replan ("after_resolved") once the
+//                                target flown to is no longer a frontier and the path is at
+//                                least this old; the target is not given up
 //   stall_s               [s]    >= 0, default 0 (off): give up the target when the path left
 //                                to it has not become stall_progress_m shorter for this long
 //                                (replans to the same target do not restart the clock)
@@ -108,7 +117,9 @@
 //    "clusters": [{"c": [x,y,z], "n": cells}] (the 20 best of the last replan), "frontiers",
 //    "blacklisted", "blacklist_reasons":
 //    {"goal_infeasible","no_path","exhausted","unresolved","stalled", "stuck"}, "no_go_balls",
-//    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry","stalled"},
+//    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry","stalled",
+//    "after_resolved"}, "kept_targets" (keep_target), "resolved_flight_s" (time spent with a
+//    path to a target that was no longer a frontier),
 //    "dead_frontier_cells" (unresolved_gives_up "cluster"),
 //    "replan_log" (replan_log): [[t, what, x, y, z, n]...], what = the replan's reason with
 //      the target taken (n: its cluster's size; "<reason>:none" when no target was taken,
@@ -161,10 +172,13 @@ class FrontierExplorer {
     int max_targets_per_replan = 6;
     int max_expansions = 200000;
     double waypoint_spacing_m = 1.0;
+    double waypoint_max_deviation_m = 0.1;
     double spline_ds_m = 0.1;
     double blacklist_radius_m = 1.0;
     std::string unresolved_gives_up = "target";
     bool replan_log = false;
+    bool keep_target = false;
+    double resolved_replan_s = 0;
     double stall_s = 0;
     double stall_progress_m = 1.0;
     double stuck_s = 0;

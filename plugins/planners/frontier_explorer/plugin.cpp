@@ -66,6 +66,10 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                 Range{1000, 1e8, false, false}),
         number("waypoint_spacing_m", &P::waypoint_spacing_m, "m", "spline waypoint spacing",
                positive()),
+        number("waypoint_max_deviation_m", &P::waypoint_max_deviation_m, "m",
+               "also keep a waypoint where the segment past it would stray this far from the "
+               "A* path (session 26; 1e9 = spacing alone, as before)",
+               non_negative()),
         number("spline_ds_m", &P::spline_ds_m, "m", "spline discretisation", positive()),
         number("blacklist_radius_m", &P::blacklist_radius_m, "m",
                "frontiers near a given-up target are ignored", non_negative()),
@@ -76,6 +80,13 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                {"target", "cluster"}),
         boolean("replan_log", &P::replan_log,
                 "list every replan and every target given up in the diagnostics"),
+        boolean("keep_target", &P::keep_target,
+                "at stale and blocked replans, try the cluster that holds the current target "
+                "first while it is still a frontier"),
+        number("resolved_replan_s", &P::resolved_replan_s, "s",
+               "replan once the target flown to is no longer a frontier and the path is this "
+               "old (0 = off)",
+               non_negative()),
         number("stall_s", &P::stall_s, "s",
                "give up the target after this long without stall_progress_m of progress along "
                "the path (0 = off)",
@@ -139,10 +150,13 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.max_targets_per_replan = p.max_targets_per_replan;
   e.max_expansions = p.max_expansions;
   e.waypoint_spacing_m = p.waypoint_spacing_m;
+  e.waypoint_max_deviation_m = p.waypoint_max_deviation_m;
   e.spline_ds_m = p.spline_ds_m;
   e.blacklist_radius_m = p.blacklist_radius_m;
   e.unresolved_gives_up_cluster = p.unresolved_gives_up == "cluster";
   e.replan_log = p.replan_log;
+  e.keep_target = p.keep_target;
+  e.resolved_replan_s = p.resolved_replan_s;
   e.stall_s = p.stall_s;
   e.stall_progress_m = p.stall_progress_m;
   e.stuck_s = p.stuck_s;
