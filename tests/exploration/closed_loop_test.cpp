@@ -357,7 +357,6 @@ TEST(ClosedLoop, AnUnresolvedClusterIsGivenUpWhole) {
   EXPECT_LE(cluster.dead, cluster.frontiers_end);
 }
 
-
 // Target commitment: keep_target and resolved_replan_s explore the worlds to the end as
 // without them, and keep the clearance in the corner of the L, where every replan used to cut
 // the corner (A* at full cost in the start's relaxed area, then waypoints 1 m apart: 0.07 m
@@ -383,9 +382,9 @@ TEST(ClosedLoop, CommittedTargetsCoverAndAreDone) {
 
 // The replan log read back: targets taken, and whether the one flown to was resolved.
 struct LogStats {
-  int resolved = 0;         // "resolved" events
-  int after_resolved = 0;   // replans for that reason
-  int switched = 0;  // stale or blocked replans to a target > 3 m from an unresolved one
+  int resolved = 0;        // "resolved" events
+  int after_resolved = 0;  // replans for that reason
+  int switched = 0;        // stale or blocked replans to a target > 3 m from an unresolved one
   int kept = 0;
   double resolved_flight_s = 0;
 };
@@ -415,9 +414,10 @@ LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) 
   }
   s.kept = o.diagnostics["kept_targets"].get<int>();
   s.resolved_flight_s = o.diagnostics["resolved_flight_s"].get<double>();
-  std::printf("resolved %d, after_resolved replans %d, switched %d, kept %d, flown to resolved "
-              "targets %.1f s\n",
-              s.resolved, s.after_resolved, s.switched, s.kept, s.resolved_flight_s);
+  std::printf(
+      "resolved %d, after_resolved replans %d, switched %d, kept %d, flown to resolved "
+      "targets %.1f s\n",
+      s.resolved, s.after_resolved, s.switched, s.kept, s.resolved_flight_s);
   return s;
 }
 

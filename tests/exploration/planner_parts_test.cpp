@@ -371,7 +371,7 @@ TEST(Spline, PassesThroughWaypointsAndIsContinuous) {
 // close to the cells it skips, so the waypoints keep the path's clearance less that much.
 TEST(Spline, ThinningKeepsTheCornersOfThePath) {
   std::vector<Vec3> path;
-  for (int i = 0; i <= 10; ++i) path.push_back({0.2 * i, 0.5, 0});  // along y = 0.5 to x = 2
+  for (int i = 0; i <= 10; ++i) path.push_back({0.2 * i, 0.5, 0});        // along y = 0.5 to x = 2
   for (int i = 1; i <= 10; ++i) path.push_back({2.0, 0.5 + 0.2 * i, 0});  // then up x = 2
   auto worst = [&](const std::vector<Vec3>& w) {  // farthest path cell from the polyline
     double d = 0;

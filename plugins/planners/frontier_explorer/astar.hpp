@@ -7,13 +7,14 @@
 // allowed. Within start_relax_m the clearance is relaxed to start_clearance_m so that a
 // vehicle pushed close to a wall can still leave; a cell with only that clearance costs
 // tight_cost per step, as a tight one does, so paths keep the full clearance near the start
-// where they can (session 26: at full cost, every replan near a corner cut it at 0.3 m). With 0 < tight_clearance_m < clearance_m,
-// cells whose nearest occupied cube lies in [tight_clearance_m, clearance_m) are traversable
-// too, each step into one costing tight_cost times its length: the path keeps the full
-// clearance where it can and squeezes through narrower passages only where it must (a map
-// whose walls are a cell thicker than the true ones would otherwise cut a cave into pieces).
-// Costs are never below the step length, so the heuristic (distance to the goal minus
-// goal_tolerance_m) is admissible and the path returned is a cheapest one.
+// where they can (session 26: at full cost, every replan near a corner cut it at 0.3 m).
+// With 0 < tight_clearance_m < clearance_m, cells whose nearest occupied cube lies in
+// [tight_clearance_m, clearance_m) are traversable too, each step into one costing tight_cost
+// times its length: the path keeps the full clearance where it can and squeezes through
+// narrower passages only where it must (a map whose walls are a cell thicker than the true
+// ones would otherwise cut a cave into pieces). Costs are never below the step length, so the
+// heuristic (distance to the goal minus goal_tolerance_m) is admissible and the path returned
+// is a cheapest one.
 #ifndef CAVERN_PLUGINS_FRONTIER_EXPLORER_ASTAR_HPP
 #define CAVERN_PLUGINS_FRONTIER_EXPLORER_ASTAR_HPP
 

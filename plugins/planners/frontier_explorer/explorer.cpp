@@ -120,7 +120,8 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   size_t failed = 0;
   auto take = [&](const AStarResult& r, const Cluster& c) {
     path_ = r.path;
-    tracker_.reset(catmull_rom(thin_path(path_, p_.waypoint_spacing_m, p_.waypoint_max_deviation_m), p_.spline_ds_m));
+    tracker_.reset(catmull_rom(thin_path(path_, p_.waypoint_spacing_m, p_.waypoint_max_deviation_m),
+                               p_.spline_ds_m));
     target_ = map_->center(c.target);
     if (p_.unresolved_gives_up_cluster) target_members_ = c.members;
     target_resolved_ = false;
@@ -359,8 +360,8 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     }
     ++reason_count_[static_cast<int>(why)];
     blocked_ = false;
-    has_path_ = replan(t, pos, p_.keep_target && (why == ReplanReason::Stale ||
-                                                  why == ReplanReason::Blocked));
+    has_path_ = replan(
+        t, pos, p_.keep_target && (why == ReplanReason::Stale || why == ReplanReason::Blocked));
     if (p_.replan_log) log_.back().what.insert(0, to_string(why));
   }
   if (done_) {
