@@ -358,17 +358,23 @@ TEST(ClosedLoop, AnUnresolvedClusterIsGivenUpWhole) {
 }
 
 // Target commitment: keep_target and resolved_replan_s explore the worlds to the end as
-// without them, and keep the clearance in the corner of the L, where every replan used to cut
-// the corner (A* at full cost in the start's relaxed area, then waypoints 1 m apart: 0.07 m
-// with a resolved replan every second before session 26's fixes).
+// without them. In the L, a resolved replan every second comes close to the inner corner:
+// every replan near it cut it (A*'s relaxed cells near the start at full cost, waypoints
+// 1 m apart whatever the path's bends). With start_relax_cost "tight" and
+// waypoint_max_deviation_m the point keeps its distance; without them it does not. In the
+// room the 2 s setting is used: at 1 s one path dived to 0.2 m of the floor through the
+// unknown cells that A* allows near a goal (goal_relax), which is not what this test is about.
 TEST(ClosedLoop, CommittedTargetsCoverAndAreDone) {
   ExplorerParams p;
   p.keep_target = true;
   p.resolved_replan_s = 2.0;
+  p.relaxed_start_tight = true;
+  p.waypoint_max_deviation_m = 0.15;
   const Outcome room = explore(test::box_room({0, 0, 0}, {10, 7, 3}), {1.5, 1.5, 1.5}, 240, p);
   EXPECT_GT(room.t_done, 0) << "never reported done";
   EXPECT_GE(room.coverage, 0.97);
   EXPECT_GT(room.min_clearance, 0.25);
+  p.resolved_replan_s = 1.0;
   const Outcome l = explore(test::l_corridor(), {1.5, 1.5, 1.5}, 300, p);
   EXPECT_GT(l.t_done, 0) << "never reported done";
   EXPECT_GE(l.coverage, 0.95);
@@ -378,14 +384,21 @@ TEST(ClosedLoop, CommittedTargetsCoverAndAreDone) {
   EXPECT_GT(lp.t_done, 0) << "never reported done";
   EXPECT_GE(lp.coverage, 0.95);
   EXPECT_GT(lp.min_clearance, 0.25);
+  p.rank_by_path = false;
+  p.relaxed_start_tight = false;
+  p.waypoint_max_deviation_m = 0;
+  const Outcome cut = explore(test::l_corridor(), {1.5, 1.5, 1.5}, 300, p);
+  EXPECT_LT(cut.min_clearance, 0.25) << "the corner was not cut without the two settings";
 }
 
 // The replan log read back: targets taken, and whether the one flown to was resolved.
 struct LogStats {
-  int resolved = 0;        // "resolved" events
-  int after_resolved = 0;  // replans for that reason
-  int switched = 0;        // stale or blocked replans to a target > 3 m from an unresolved one
-  int kept = 0;
+  int resolved = 0;          // "resolved" events
+  int after_resolved = 0;    // replans for that reason
+  int switched = 0;          // stale or blocked replans > 3 m from an unresolved target
+  int kept = 0;              // kept_targets
+  int kept_rows = 0;         // replans logged ":kept"
+  double kept_max_move = 0;  // the farthest a kept target moved from the one before
   double resolved_flight_s = 0;
 };
 
@@ -408,6 +421,10 @@ LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) 
     const bool none = what.size() > 5 && what.substr(what.size() - 5) == ":none";
     const bool rerank = what.rfind("stale", 0) == 0 || what.rfind("blocked", 0) == 0;
     if (rerank && has_target && !resolved && !none && dist(at, target) > 3.0) ++s.switched;
+    if (what.size() > 5 && what.substr(what.size() - 5) == ":kept") {
+      ++s.kept_rows;
+      s.kept_max_move = std::max(s.kept_max_move, dist(at, target));
+    }
     has_target = !none;
     if (!none) target = at;
     resolved = false;
@@ -437,7 +454,8 @@ TEST(ClosedLoop, ResolvedTargetsAreReplannedFromSoon) {
 }
 
 // With keep_target a stale or blocked replan goes on to the cluster of the target it had while
-// that is still a frontier; without it, re-ranking turns the point to other clusters.
+// that is still a frontier: the kept target is that cluster's target cell, within two cluster
+// radii of the old one. Without it, re-ranking turns the point to other clusters.
 TEST(ClosedLoop, KeptTargetsAreNotSwitchedAtStaleReplans) {
   ExplorerParams p;
   p.replan_log = true;
@@ -448,8 +466,10 @@ TEST(ClosedLoop, KeptTargetsAreNotSwitchedAtStaleReplans) {
   p.keep_target = true;
   const LogStats on = log_stats(p, ring, 120);
   EXPECT_GE(off.switched, 1) << "the ring never made the ranking turn";
-  EXPECT_EQ(off.kept, 0);
+  EXPECT_EQ(off.kept_rows, 0);
   EXPECT_GE(on.kept, 1);
+  EXPECT_EQ(on.kept_rows, on.kept);
+  EXPECT_LE(on.kept_max_move, 2 * p.cluster_radius_m + 1e-9);
   EXPECT_LT(on.switched, off.switched);
 }
 

@@ -306,10 +306,10 @@ TEST(AStar, PathKeepsClearance) {
   EXPECT_FALSE(a2.plan(s, goal).found);
 }
 
-// Near the start the relaxed clearance lets a vehicle close to a wall leave, but costs as a
-// tight cell does: a start 0.5 m from the pillar's side, within start_relax_m of its end,
-// goes round the end at the full clearance, not at the relaxed one; a start 0.3 m from the
-// side still finds its way out.
+// With relaxed_start_tight the relaxed clearance near the start lets a vehicle close to a
+// wall leave, but costs as a tight cell does: a start 0.5 m from the pillar's side, within
+// start_relax_m of its end, goes round the end at the full clearance, where at full cost
+// it cuts it at the relaxed one; a start 0.3 m from the side still finds its way out.
 TEST(AStar, RelaxedCellsNearTheStartOnlyWhereNeeded) {
   HashGrid g(0.2);
   std::vector<GridKey> occ;
@@ -329,8 +329,15 @@ TEST(AStar, RelaxedCellsNearTheStartOnlyWhereNeeded) {
       for (const auto& o : occ) d = std::min(d, cell_distance(g, g.center(r.cells[i]), o));
     return d;
   };
-  AStar a(g, p);
   const Vec3 goal = g.center({22, 12, 5});
+  {
+    AStar full_cost(g, p);
+    const auto r = full_cost.plan(g.center({10, 12, 5}), goal);
+    ASSERT_TRUE(r.found);
+    EXPECT_LT(min_clearance(r), p.clearance_m - 0.1) << "nothing to cut near the start";
+  }
+  p.relaxed_start_tight = true;
+  AStar a(g, p);
   const auto r = a.plan(g.center({10, 12, 5}), goal);  // (2.1, 2.5): 0.5 m from the side
   ASSERT_TRUE(r.found);
   EXPECT_GE(min_clearance(r), p.clearance_m);
@@ -366,6 +373,21 @@ TEST(Spline, PassesThroughWaypointsAndIsContinuous) {
   EXPECT_LE(thin.size(), 5u);
 }
 
+// The farthest point of `path` from the polyline through `w`.
+double worst_of(const std::vector<Vec3>& path, const std::vector<Vec3>& w) {
+  double d = 0;
+  for (const Vec3& c : path) {
+    double best = 1e9;
+    for (size_t k = 1; k < w.size(); ++k) {
+      const Vec3 ab = w[k] - w[k - 1];
+      const double u = std::clamp(dot(c - w[k - 1], ab) / dot(ab, ab), 0.0, 1.0);
+      best = std::min(best, dist(c, w[k - 1] + u * ab));
+    }
+    d = std::max(d, best);
+  }
+  return d;
+}
+
 // An A* path of 0.2 m cells round the inner corner of an L (the corner at (1, 1)): with the
 // spacing alone (1.5 m) a segment cuts the corner; with max_deviation every segment stays that
 // close to the cells it skips, so the waypoints keep the path's clearance less that much.
@@ -373,19 +395,7 @@ TEST(Spline, ThinningKeepsTheCornersOfThePath) {
   std::vector<Vec3> path;
   for (int i = 0; i <= 10; ++i) path.push_back({0.2 * i, 0.5, 0});        // along y = 0.5 to x = 2
   for (int i = 1; i <= 10; ++i) path.push_back({2.0, 0.5 + 0.2 * i, 0});  // then up x = 2
-  auto worst = [&](const std::vector<Vec3>& w) {  // farthest path cell from the polyline
-    double d = 0;
-    for (const Vec3& c : path) {
-      double best = 1e9;
-      for (size_t k = 1; k < w.size(); ++k) {
-        const Vec3 ab = w[k] - w[k - 1];
-        const double u = std::clamp(dot(c - w[k - 1], ab) / dot(ab, ab), 0.0, 1.0);
-        best = std::min(best, dist(c, w[k - 1] + u * ab));
-      }
-      d = std::max(d, best);
-    }
-    return d;
-  };
+  auto worst = [&](const std::vector<Vec3>& w) { return worst_of(path, w); };
   const auto spaced = thin_path(path, 1.5), kept = thin_path(path, 1.5, 0.1);
   EXPECT_GT(worst(spaced), 0.3) << "the test path has no corner to cut";
   EXPECT_LE(worst(kept), 0.1 + 1e-12);
@@ -393,6 +403,18 @@ TEST(Spline, ThinningKeepsTheCornersOfThePath) {
   EXPECT_EQ(kept.back(), path.back());
   EXPECT_NE(std::find(kept.begin(), kept.end(), Vec3{2.0, 0.5, 0}), kept.end()) << "the corner";
   EXPECT_LE(kept.size(), 6u) << "straight runs are still thinned";
+  // a bend just before the end (less than spacing / 2) is kept, not dropped with the rule that
+  // keeps the last segment from being tiny
+  const std::vector<Vec3> hook{{0, 0, 0},   {0.2, 0, 0}, {0.4, 0, 0}, {0.6, 0, 0},   {0.8, 0, 0},
+                               {1.0, 0, 0}, {1.2, 0, 0}, {1.4, 0, 0}, {1.4, 0.2, 0}, {1.4, 0.4, 0}};
+  const auto hooked = thin_path(hook, 1.0, 0.1);
+  EXPECT_LE(worst_of(hook, hooked), 0.1 + 1e-12);
+  EXPECT_NE(std::find(hooked.begin(), hooked.end(), Vec3{1.4, 0, 0}), hooked.end());
+  // a staircase of 0.2 m cells at slope 1/3 (an A* path along an oblique wall) is thinned as a
+  // straight line is: its cells stray at most 0.13 m from the chord
+  std::vector<Vec3> stairs;
+  for (int i = 0; i <= 30; ++i) stairs.push_back({0.2 * i, 0.2 * std::floor(i / 3.0 + 0.5), 0});
+  EXPECT_LE(thin_path(stairs, 1.0, 0.15).size(), thin_path(stairs, 1.0).size() + 1);
 }
 
 TEST(Carrot, NeverMovesBackwards) {

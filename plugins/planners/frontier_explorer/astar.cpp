@@ -110,12 +110,13 @@ int AStar::traversable(const GridKey& k, const Vec3& start, const std::vector<Ve
       std::none_of(goals.begin(), goals.end(),
                    [&](const Vec3& g) { return dist(c, g) <= p_.goal_relax_m; }))
     return 0;
+  if (!near_start || !p_.relaxed_start_tight) return clearance_class(k, near_start);
   // Near the start the relaxed clearance makes a cell traversable, but at the tight cost
   // unless it has the full clearance: the path leaves a vehicle pushed close to a wall, and
   // does not cut the corners within start_relax_m of every replan.
   const int full = clearance_class(k, false);
-  if (full == 2 || !near_start) return full;
-  return clearance_class(k, true) == 2 ? 1 : full;
+  if (full != 0) return full;
+  return clearance_class(k, true) == 2 ? 1 : 0;
 }
 
 bool AStar::goal_feasible(const Vec3& start, const Vec3& goal, const std::vector<Vec3>& goals) {

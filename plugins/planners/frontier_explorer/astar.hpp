@@ -5,9 +5,10 @@
 // start_relax_m of the start (the LIDAR cannot see the cells around the vehicle) and within
 // goal_relax_m of the goal (a frontier borders unknown space), where unknown cells are
 // allowed. Within start_relax_m the clearance is relaxed to start_clearance_m so that a
-// vehicle pushed close to a wall can still leave; a cell with only that clearance costs
-// tight_cost per step, as a tight one does, so paths keep the full clearance near the start
-// where they can (session 26: at full cost, every replan near a corner cut it at 0.3 m).
+// vehicle pushed close to a wall can still leave; such cells cost as full ones, or, with
+// relaxed_start_tight, tight_cost per step unless they have the full clearance (and tight
+// cells keep their class), so paths keep the full clearance near the start where they can
+// (session 26: at full cost, replans near a corner cut it at start_clearance_m).
 // With 0 < tight_clearance_m < clearance_m, cells whose nearest occupied cube lies in
 // [tight_clearance_m, clearance_m) are traversable too, each step into one costing tight_cost
 // times its length: the path keeps the full clearance where it can and squeezes through
@@ -31,6 +32,7 @@ struct AStarParams {
   double clearance_m = 0.45;       // collision radius + margin
   double start_clearance_m = 0.3;  // clearance near the start
   double start_relax_m = 1.0;
+  bool relaxed_start_tight = false;  // relaxed-only cells near the start cost tight_cost
   double goal_relax_m = 0.6;
   double goal_tolerance_m = 0.0;  // reached when a cell centre is this close to the goal
   size_t max_expansions = 200000;

@@ -92,16 +92,6 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
                                     dead_.empty() ? nullptr : &dead_);
     clusters_stale_ = false;
   }
-  const std::vector<Cluster>& cl = clusters_;
-  std::vector<std::pair<double, size_t>> ranked;
-  for (size_t i = 0; i < cl.size(); ++i) {
-    const Vec3 c = map_->center(cl[i].target);
-    if (blacklisted(c)) continue;
-    const double score = p_.size_weight * std::log1p(static_cast<double>(cl[i].size)) -
-                         p_.distance_weight * dist(c, pos);
-    ranked.push_back({-score, i});
-  }
-  std::sort(ranked.begin(), ranked.end());
   AStarParams ap;
   ap.clearance_m = p_.collision_radius_m + p_.clearance_margin_m;
   if (p_.tight_clearance_margin_m > 0)
@@ -109,6 +99,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   ap.tight_cost = p_.tight_cost;
   ap.start_clearance_m = p_.collision_radius_m + 0.25 * p_.clearance_margin_m;
   ap.start_relax_m = 1.0;
+  ap.relaxed_start_tight = p_.relaxed_start_tight;
   ap.goal_tolerance_m = p_.goal_tolerance_m;
   ap.goal_relax_m = p_.goal_tolerance_m + 0.2;
   ap.max_expansions = static_cast<size_t>(p_.max_expansions);
@@ -120,8 +111,11 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   size_t failed = 0;
   auto take = [&](const AStarResult& r, const Cluster& c) {
     path_ = r.path;
-    tracker_.reset(catmull_rom(thin_path(path_, p_.waypoint_spacing_m, p_.waypoint_max_deviation_m),
-                               p_.spline_ds_m));
+    tracker_.reset(catmull_rom(
+        thin_path(path_, p_.waypoint_spacing_m,
+                  p_.waypoint_max_deviation_m > 0 ? p_.waypoint_max_deviation_m
+                                                  : std::numeric_limits<double>::infinity()),
+        p_.spline_ds_m));
     target_ = map_->center(c.target);
     if (p_.unresolved_gives_up_cluster) target_members_ = c.members;
     target_resolved_ = false;
@@ -129,21 +123,38 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     path_t0_ = t;
     ok = true;
   };
+  const std::vector<Cluster>& cl = clusters_;
+  // keep_target: the cluster that holds the target now, tried first; a target A* cannot reach
+  // is given up as below (so the ranking leaves it out)
+  bool kept = false;
   if (keep && frontiers_.contains(map_->key(target_)) && !blacklisted(target_)) {
     const GridKey tk = map_->key(target_);
-    for (const Cluster& c : cl)  // the cluster that holds the target now
+    for (const Cluster& c : cl)
       if (std::find(c.members.begin(), c.members.end(), tk) != c.members.end()) {
-        if (blacklisted(map_->center(c.target))) break;
-        const AStarResult r = astar.plan(pos, map_->center(c.target));
+        const Vec3 goal = map_->center(c.target);
+        if (blacklisted(goal)) break;
+        const AStarResult r = astar.plan(pos, goal);
         ++astar_calls_;
         astar_expansions_ += r.expansions;
         if (r.found) {
           take(r, c);
+          kept = true;
           ++kept_targets_;
+        } else if (r.goal_infeasible || r.expansions >= 30) {
+          give_up(goal, r.goal_infeasible ? kGoalInfeasible : r.exhausted ? kExhausted : kNoPath);
         }
         break;
       }
   }
+  std::vector<std::pair<double, size_t>> ranked;
+  for (size_t i = 0; i < cl.size(); ++i) {
+    const Vec3 c = map_->center(cl[i].target);
+    if (blacklisted(c)) continue;
+    const double score = p_.size_weight * std::log1p(static_cast<double>(cl[i].size)) -
+                         p_.distance_weight * dist(c, pos);
+    ranked.push_back({-score, i});
+  }
+  std::sort(ranked.begin(), ranked.end());
   // With rank_by_path, a search that ran out of expansions before reaching any of the
   // candidates falls back to A* towards them in rank order (directed, it reaches farther).
   bool directed = !p_.rank_by_path && !ok;
@@ -227,7 +238,8 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     }
   }
   if (p_.replan_log)
-    log_.push_back({t, ok ? "" : ":none", ok ? target_ : pos, ok ? target_size_ : 0});
+    log_.push_back(
+        {t, ok ? (kept ? ":kept" : "") : ":none", ok ? target_ : pos, ok ? target_size_ : 0});
   const double dt = thread_cpu_s() - c0;
   plan_cpu_s_ += dt;
   plan_cpu_max_s_ = std::max(plan_cpu_max_s_, dt);

@@ -67,7 +67,8 @@ struct ExplorerParams {
   int max_targets_per_replan = 6;
   int max_expansions = 200000;
   double waypoint_spacing_m = 1.0;
-  double waypoint_max_deviation_m = 0.1;  // thin_path (spline.hpp); 1e9: spacing alone
+  double waypoint_max_deviation_m = 0;  // > 0: thin_path's max_deviation (spline.hpp); 0: off
+  bool relaxed_start_tight = false;     // AStarParams::relaxed_start_tight
   double spline_ds_m = 0.1;
   double blacklist_radius_m = 1.0;
   // A target reached that is still a frontier (unresolved: a crevice or a pocket the LIDAR
@@ -119,7 +120,8 @@ inline constexpr int kReplanReasons = 8;
 const char* to_string(ReplanReason r);
 
 // The replanning rule on its own (tests): which trigger fires, in priority order
-// blocked > near_end > stale.
+// blocked > near_end > stale (step() then checks stalled, stuck and after_resolved, in that
+// order).
 ReplanReason replan_reason(bool has_path, double t, double path_t0, double remaining_m,
                            bool blocked, const ExplorerParams& p);
 

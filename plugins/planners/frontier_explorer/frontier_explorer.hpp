@@ -70,9 +70,11 @@
 //   max_targets_per_replan       integer >= 1, default 6: A* attempts per replan
 //   max_expansions               integer >= 1000, default 200000: per A* call
 //   waypoint_spacing_m    [m]    > 0, default 1
-//   waypoint_max_deviation_m [m] >= 0, default 0.1: a waypoint is also kept where the
-//                                segment past it would stray this far from the A* path (1e9:
-//                                spacing alone, before session 26)
+//   waypoint_max_deviation_m [m] >= 0, default 0 (off): a waypoint is also kept where the
+//                                segment past it would stray this far from the A* path
+//   start_relax_cost             "full" | "tight", default "full": A*'s cells within 1 m of
+//                                the start with only the relaxed clearance cost as full cells,
+//                                or as tight ones (astar.hpp)
 //   spline_ds_m           [m]    > 0, default 0.1
 //   blacklist_radius_m    [m]    >= 0, default 1
 //   unresolved_gives_up          "target" | "cluster", default "target": a target reached
@@ -122,7 +124,8 @@
 //    path to a target that was no longer a frontier),
 //    "dead_frontier_cells" (unresolved_gives_up "cluster"),
 //    "replan_log" (replan_log): [[t, what, x, y, z, n]...], what = the replan's reason with
-//      the target taken (n: its cluster's size; "<reason>:none" when no target was taken,
+//      the target taken (n: its cluster's size; "<reason>:kept" when keep_target kept the
+//      target's cluster; "<reason>:none" when no target was taken,
 //      at the vehicle's position), "give_up:<why>" with the target given up, or "resolved"
 //      at the first scan after which the target being flown to is no longer a frontier,
 //    "map": {"resolution_m","nodes","memory_bytes"},
@@ -172,7 +175,8 @@ class FrontierExplorer {
     int max_targets_per_replan = 6;
     int max_expansions = 200000;
     double waypoint_spacing_m = 1.0;
-    double waypoint_max_deviation_m = 0.1;
+    double waypoint_max_deviation_m = 0;
+    std::string start_relax_cost = "full";
     double spline_ds_m = 0.1;
     double blacklist_radius_m = 1.0;
     std::string unresolved_gives_up = "target";

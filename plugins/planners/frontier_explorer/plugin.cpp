@@ -68,8 +68,13 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                positive()),
         number("waypoint_max_deviation_m", &P::waypoint_max_deviation_m, "m",
                "also keep a waypoint where the segment past it would stray this far from the "
-               "A* path (session 26; 1e9 = spacing alone, as before)",
+               "A* path (0 = off: spacing alone)",
                non_negative()),
+        string("start_relax_cost", &P::start_relax_cost,
+               "full: A*'s cells near the start with only the relaxed clearance cost as full "
+               "ones; tight: as tight ones, so paths keep the full clearance there where they "
+               "can",
+               {"full", "tight"}),
         number("spline_ds_m", &P::spline_ds_m, "m", "spline discretisation", positive()),
         number("blacklist_radius_m", &P::blacklist_radius_m, "m",
                "frontiers near a given-up target are ignored", non_negative()),
@@ -151,6 +156,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.max_expansions = p.max_expansions;
   e.waypoint_spacing_m = p.waypoint_spacing_m;
   e.waypoint_max_deviation_m = p.waypoint_max_deviation_m;
+  e.relaxed_start_tight = p.start_relax_cost == "tight";
   e.spline_ds_m = p.spline_ds_m;
   e.blacklist_radius_m = p.blacklist_radius_m;
   e.unresolved_gives_up_cluster = p.unresolved_gives_up == "cluster";

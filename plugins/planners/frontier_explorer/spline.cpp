@@ -24,7 +24,7 @@ std::vector<Vec3> thin_path(const std::vector<Vec3>& path, double spacing, doubl
   // between them?
   auto strays = [&](size_t a, size_t b) {
     for (size_t j = a + 1; j < b; ++j)
-      if (segment_distance(path[a], path[b], path[j]) > max_deviation) return true;
+      if (segment_distance(path[a], path[b], path[j]) > max_deviation + 1e-9) return true;
     return false;
   };
   double acc = 0;

@@ -20,8 +20,9 @@ struct SplineSample {
 // Keeps the first point, then each point at least `spacing` (m, along the path) past the last
 // one kept, and the last point; and a point wherever the straight segment from the last one
 // kept to the next would pass farther than max_deviation from the points between them (the
-// waypoints then keep the path's clearance less max_deviation: with spacing alone a segment
-// cuts the corners of the A* path).
+// polyline through the waypoints then keeps the path's clearance less max_deviation; the
+// spline through them may bulge a little past it. With spacing alone a segment cuts the
+// corners of the A* path).
 std::vector<Vec3> thin_path(const std::vector<Vec3>& path, double spacing,
                             double max_deviation = std::numeric_limits<double>::infinity());
 
