@@ -266,16 +266,25 @@ TEST(AStar, NoPathWhenBlocked) {
   EXPECT_FALSE(b.plan(g.center({0, 0, 0}), g.center({29, 0, 0})).found);
 }
 
-TEST(AStar, PathKeepsClearance) {
-  // A known-free room 6 x 4 x 2 m (occupied walls) with a pillar in the middle.
+// A known-free room 6 x 4 x 2 m of 0.2 m cells (occupied walls) with a pillar at x 2.6-3.4 m
+// from the wall at y = 0 to y = 0.2 * pillar_end m; occ (if given) gets the occupied cells.
+HashGrid pillar_room(int pillar_end, std::vector<GridKey>* occ = nullptr) {
   HashGrid g(0.2);
   for (int x = -1; x <= 30; ++x)
     for (int y = -1; y <= 20; ++y)
       for (int z = -1; z <= 10; ++z) {
         const bool wall = x < 0 || x >= 30 || y < 0 || y >= 20 || z < 0 || z >= 10;
-        const bool pillar = x >= 13 && x < 17 && y >= 0 && y < 14;
-        g.set({x, y, z}, wall || pillar ? CellState::Occupied : CellState::Free);
+        const bool o = wall || (x >= 13 && x < 17 && y < pillar_end);
+        g.set({x, y, z}, o ? CellState::Occupied : CellState::Free);
+        if (o && occ) occ->push_back({x, y, z});
       }
+  return g;
+}
+
+TEST(AStar, PathKeepsClearance) {
+  // the pillar in the middle
+  std::vector<GridKey> occ;
+  HashGrid g = pillar_room(14, &occ);
   AStarParams p;
   p.clearance_m = 0.45;
   p.start_relax_m = 0;
@@ -285,11 +294,6 @@ TEST(AStar, PathKeepsClearance) {
   const Vec3 s = g.center({3, 3, 5}), goal = g.center({27, 3, 5});
   const auto r = a.plan(s, goal);
   ASSERT_TRUE(r.found);
-  std::vector<GridKey> occ;
-  for (int x = -1; x <= 30; ++x)
-    for (int y = -1; y <= 20; ++y)
-      for (int z = -1; z <= 10; ++z)
-        if (g.state({x, y, z}) == CellState::Occupied) occ.push_back({x, y, z});
   double min_d = 1e9;
   for (const auto& c : r.cells)
     for (const auto& o : occ) min_d = std::min(min_d, cell_distance(g, g.center(c), o));
@@ -311,16 +315,8 @@ TEST(AStar, PathKeepsClearance) {
 // start_relax_m of its end, goes round the end at the full clearance, where at full cost
 // it cuts it at the relaxed one; a start 0.3 m from the side still finds its way out.
 TEST(AStar, RelaxedCellsNearTheStartOnlyWhereNeeded) {
-  HashGrid g(0.2);
   std::vector<GridKey> occ;
-  for (int x = -1; x <= 30; ++x)
-    for (int y = -1; y <= 20; ++y)
-      for (int z = -1; z <= 10; ++z) {
-        const bool wall = x < 0 || x >= 30 || y < 0 || y >= 20 || z < 0 || z >= 10;
-        const bool pillar = x >= 13 && x < 17 && y >= 0 && y < 14;  // x 2.6-3.4, y 0-2.8 m
-        g.set({x, y, z}, wall || pillar ? CellState::Occupied : CellState::Free);
-        if (wall || pillar) occ.push_back({x, y, z});
-      }
+  const HashGrid g = pillar_room(14, &occ);  // the pillar: x 2.6-3.4, y 0-2.8 m
   AStarParams p;  // clearance 0.45, relaxed to 0.3 within 1 m of the start
   p.goal_tolerance_m = 0;
   auto min_clearance = [&](const AStarResult& r) {
@@ -553,17 +549,8 @@ TEST(Replan, TriggersFireInTheThreeCases) {
 
 TEST(AStar, TightPassagesOnlyWhereNeeded) {
   // The room of PathKeepsClearance, its pillar reaching to the far wall but for a 0.4 m gap.
-  HashGrid g(0.2);
   std::vector<GridKey> occ;
-  for (int x = -1; x <= 30; ++x)
-    for (int y = -1; y <= 20; ++y)
-      for (int z = -1; z <= 10; ++z) {
-        const bool wall = x < 0 || x >= 30 || y < 0 || y >= 20 || z < 0 || z >= 10;
-        const bool pillar = x >= 13 && x < 17 && y < 18;
-        const bool o = wall || pillar;
-        g.set({x, y, z}, o ? CellState::Occupied : CellState::Free);
-        if (o) occ.push_back({x, y, z});
-      }
+  HashGrid g = pillar_room(18, &occ);
   auto min_clearance = [&](const GridKey& c) {
     double m = 1e9;
     for (const auto& o : occ) m = std::min(m, cell_distance(g, g.center(c), o));
