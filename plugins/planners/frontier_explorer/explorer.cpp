@@ -67,12 +67,19 @@ namespace {
 // the give-up reasons' names (Explorer's kGoalInfeasible ... kStuck), in the diagnostics
 constexpr const char* kGiveUpNames[] = {"goal_infeasible", "no_path", "exhausted",
                                         "unresolved",      "stalled", "stuck"};
+// A failed search that died next to the start says nothing about the target: the vehicle is
+// boxed in (e.g. pushed against a wall).
+bool boxed_in(const AStarResult& r) { return !r.goal_infeasible && r.expansions < 30; }
 }  // namespace
 
 void Explorer::give_up(const Vec3& target, int why) {
   blacklist_.push_back({target, why});
   ++blacklist_why_[why];
   if (p_.replan_log) log_.push_back({now_, std::string("give_up:") + kGiveUpNames[why], target, 0});
+}
+
+int Explorer::failure_reason(const AStarResult& r) {
+  return r.goal_infeasible ? kGoalInfeasible : r.exhausted ? kExhausted : kNoPath;
 }
 
 bool Explorer::blacklisted(const Vec3& c) const {
@@ -140,8 +147,8 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
           take(r, c);
           kept = true;
           ++kept_targets_;
-        } else if (r.goal_infeasible || r.expansions >= 30) {
-          give_up(goal, r.goal_infeasible ? kGoalInfeasible : r.exhausted ? kExhausted : kNoPath);
+        } else if (!boxed_in(r)) {
+          give_up(goal, failure_reason(r));
         }
         break;
       }
@@ -199,15 +206,12 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     ++astar_calls_;
     astar_expansions_ += r.expansions;
     if (!r.found) {
-      // A search that died next to the start says nothing about the target: the vehicle is
-      // boxed in (e.g. pushed against a wall); keep the target and do not count towards done.
-      if (!r.goal_infeasible && r.expansions < 30) {
+      // boxed in: keep the target and do not count towards done
+      if (boxed_in(r)) {
         trapped = true;
         break;
       }
-      give_up(goal, r.goal_infeasible ? kGoalInfeasible
-                    : r.exhausted     ? kExhausted
-                                      : kNoPath);
+      give_up(goal, failure_reason(r));
       ++failed;
       continue;
     }

@@ -223,6 +223,7 @@ class Explorer {
   enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled, kStuck, kGiveUpReasons };
   size_t blacklist_why_[kGiveUpReasons] = {};
   void give_up(const Vec3& target, int why);
+  static int failure_reason(const AStarResult& r);  // a failed search's give-up reason
   // True once the path left to target_ has not shrunk by stall_progress_m for stall_s.
   bool stalled(double t);
 };
