@@ -400,6 +400,9 @@ struct LogStats {
   int kept_rows = 0;         // replans logged ":kept"
   double kept_max_move = 0;  // the farthest a kept target moved from the one before
   double resolved_flight_s = 0;
+  int max_resolved_at_spot = 0;  // the most "resolved" events within 1 m of the first one
+  int returned = 0;              // targets given up as resolved there resolved_returns times
+  double t_done = -1, coverage = 0;
 };
 
 LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) {
@@ -408,14 +411,21 @@ LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) 
   LogStats s;
   Vec3 target{};
   bool has_target = false, resolved = false;
+  std::vector<std::pair<Vec3, int>> spots;  // as the explorer groups them (blacklist radius)
   for (const auto& row : o.diagnostics["replan_log"]) {
     const std::string what = row[1].get<std::string>();
     const Vec3 at{row[2].get<double>(), row[3].get<double>(), row[4].get<double>()};
     if (what == "resolved") {
       ++s.resolved;
       resolved = true;
+      auto spot = std::find_if(spots.begin(), spots.end(), [&](const auto& sp) {
+        return dist(sp.first, at) <= p.blacklist_radius_m;
+      });
+      if (spot == spots.end()) spot = spots.insert(spots.end(), {at, 0});
+      s.max_resolved_at_spot = std::max(s.max_resolved_at_spot, ++spot->second);
       continue;
     }
+    if (what == "give_up:returned") ++s.returned;
     if (what.rfind("give_up:", 0) == 0) continue;
     if (what.rfind("after_resolved", 0) == 0) ++s.after_resolved;
     const bool none = what.size() > 5 && what.substr(what.size() - 5) == ":none";
@@ -429,12 +439,15 @@ LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) 
     if (!none) target = at;
     resolved = false;
   }
+  s.t_done = o.t_done;
+  s.coverage = o.coverage;
   s.kept = o.diagnostics["kept_targets"].get<int>();
   s.resolved_flight_s = o.diagnostics["resolved_flight_s"].get<double>();
   std::printf(
-      "resolved %d, after_resolved replans %d, switched %d, kept %d, flown to resolved "
-      "targets %.1f s\n",
-      s.resolved, s.after_resolved, s.switched, s.kept, s.resolved_flight_s);
+      "resolved %d (at most %d at one spot), after_resolved replans %d, switched %d, kept %d, "
+      "flown to resolved targets %.1f s, returned %d\n",
+      s.resolved, s.max_resolved_at_spot, s.after_resolved, s.switched, s.kept,
+      s.resolved_flight_s, s.returned);
   return s;
 }
 
@@ -471,6 +484,28 @@ TEST(ClosedLoop, KeptTargetsAreNotSwitchedAtStaleReplans) {
   EXPECT_EQ(on.kept_rows, on.kept);
   EXPECT_LE(on.kept_max_move, 2 * p.cluster_radius_m + 1e-9);
   EXPECT_LT(on.switched, off.switched);
+}
+
+// The ring's inner corners hold frontiers that a scan resolves and a later one brings back
+// (walls on voxel boundaries, as the cave's walls at grazing angles): with resolved_replan_s
+// the point turns to them again and again. With resolved_returns the spot is given up at its
+// third resolution.
+TEST(ClosedLoop, FrontiersThatKeepComingBackAreGivenUp) {
+  ExplorerParams p;
+  p.replan_log = true;
+  p.resolved_replan_s = 1.0;
+  const test::World ring{{test::Box{{0, 0, 0}, {16, 3, 3}}, test::Box{{13, 0, 0}, {16, 16, 3}},
+                          test::Box{{0, 13, 0}, {16, 16, 3}}, test::Box{{0, 0, 0}, {3, 16, 3}}}};
+  const LogStats off = log_stats(p, ring, 200);
+  p.resolved_returns = 3;
+  const LogStats on = log_stats(p, ring, 200);
+  EXPECT_GT(off.max_resolved_at_spot, 3) << "no frontier came back in the ring";
+  EXPECT_EQ(off.returned, 0);
+  EXPECT_LT(off.t_done, 0) << "done without the setting: the contrast is gone";
+  EXPECT_LE(on.max_resolved_at_spot, 3);
+  EXPECT_GE(on.returned, 1);
+  EXPECT_GT(on.t_done, 0) << "never reported done";
+  EXPECT_GE(on.coverage, 0.99);
 }
 
 }  // namespace

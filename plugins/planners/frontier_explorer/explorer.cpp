@@ -65,8 +65,8 @@ Explorer::~Explorer() = default;
 
 namespace {
 // the give-up reasons' names (Explorer's kGoalInfeasible ... kStuck), in the diagnostics
-constexpr const char* kGiveUpNames[] = {"goal_infeasible", "no_path", "exhausted",
-                                        "unresolved",      "stalled", "stuck"};
+constexpr const char* kGiveUpNames[] = {"goal_infeasible", "no_path", "exhausted", "unresolved",
+                                        "stalled",         "stuck",   "returned"};
 // A failed search that died next to the start says nothing about the target: the vehicle is
 // boxed in (e.g. pushed against a wall).
 bool boxed_in(const AStarResult& r) { return !r.goal_infeasible && r.expansions < 30; }
@@ -297,7 +297,18 @@ void Explorer::clear_no_go() {
   no_go_.clear();
   ++no_go_cleared_;
   failures_ = 0;
-  std::erase_if(blacklist_, [](const GivenUp& g) { return g.why != kUnresolved; });
+  std::erase_if(blacklist_,
+                [](const GivenUp& g) { return g.why != kUnresolved && g.why != kReturned; });
+}
+
+void Explorer::note_resolved(const Vec3& target) {
+  for (ResolvedSpot& s : resolved_spots_)
+    if (dist(s.at, target) <= p_.blacklist_radius_m) {
+      if (++s.n == p_.resolved_returns) give_up(s.at, kReturned);
+      return;
+    }
+  resolved_spots_.push_back({target, 1});
+  if (p_.resolved_returns == 1) give_up(target, kReturned);
 }
 
 std::unordered_set<uint64_t> Explorer::no_go_cells(const Vec3& pos) const {
@@ -332,6 +343,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     if (has_path_ && !target_resolved_ && !frontiers_.contains(map_->key(target_))) {
       target_resolved_ = true;
       if (p_.replan_log) log_.push_back({t, "resolved", target_, 0});
+      if (p_.resolved_returns > 0) note_resolved(target_);
     }
     if (has_path_ && path_blocked(*map_, tracker_.samples(), tracker_.closest_index(), occ,
                                   p_.collision_radius_m + 0.5 * path_margin()))

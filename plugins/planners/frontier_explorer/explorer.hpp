@@ -89,6 +89,12 @@ struct ExplorerParams {
   // be taken again.
   bool keep_target = false;
   double resolved_replan_s = 0;
+  // > 0: a spot (within blacklist_radius_m) where the target flown to stopped being a
+  // frontier this many times is given up ("returned"; session 27). Frontiers there keep coming
+  // back: a free cell on a wall that a later scan turns occupied and the next one free again,
+  // with the unknown space behind the wall next to it, resolved from afar each time and never
+  // worth the flight. 0 = off.
+  int resolved_returns = 0;
   double stall_s = 0;             // 0 = off: give up a target after this long without progress
   double stall_progress_m = 1.0;  // progress: the path left to the target shrinks this much
   // No-go zones (0 = off): once the vehicle has stayed within stuck_radius_m of one point for
@@ -105,7 +111,7 @@ struct ExplorerParams {
   double no_go_length_m = 2.0;
   // Up to this many times, where the explorer would report done while no-go balls exist, it
   // clears them instead and forgets every target given up except those reached and still a
-  // frontier (held, stalled, unreachable: the hold may have been for a while, and the balls
+  // frontier or returned (held, stalled, unreachable: the hold may have been for a while, and the balls
   // may be what cut the others off). 0: done as the balls leave it (session 22).
   int no_go_clears = 2;
   int done_after_failures = 3;
@@ -186,6 +192,12 @@ class Explorer {
   bool target_resolved_ = false;  // target_ has stopped being a frontier since it was taken
   double resolved_flight_s_ = 0;  // time with a path to a resolved target
   size_t kept_targets_ = 0;       // keep_target: replans that kept the target's cluster
+  struct ResolvedSpot {
+    Vec3 at;  // where the first target resolved there was
+    int n;    // targets resolved within blacklist_radius_m of it
+  };
+  std::vector<ResolvedSpot> resolved_spots_;  // resolved_returns
+  void note_resolved(const Vec3& target);
   std::unordered_set<uint64_t, PackedHash> dead_;  // unresolved_gives_up_cluster
   struct LogEntry {
     double t;
@@ -219,8 +231,17 @@ class Explorer {
   size_t astar_calls_ = 0, astar_expansions_ = 0;
   // why targets were given up: no traversable cell near it, A* found none, A* ran out of
   // expansions, reached and still a frontier, no progress towards it for stall_s, the
-  // vehicle held in place for stuck_s on the way to it
-  enum { kGoalInfeasible, kNoPath, kExhausted, kUnresolved, kStalled, kStuck, kGiveUpReasons };
+  // vehicle held in place for stuck_s on the way to it, resolved there resolved_returns times
+  enum {
+    kGoalInfeasible,
+    kNoPath,
+    kExhausted,
+    kUnresolved,
+    kStalled,
+    kStuck,
+    kReturned,
+    kGiveUpReasons
+  };
   size_t blacklist_why_[kGiveUpReasons] = {};
   void give_up(const Vec3& target, int why);
   static int failure_reason(const AStarResult& r);  // a failed search's give-up reason

@@ -90,6 +90,10 @@
 //   resolved_replan_s     [s]    >= 0, default 0 (off): replan ("after_resolved") once the
 //                                target flown to is no longer a frontier and the path is at
 //                                least this old; the target is not given up
+//   resolved_returns             integer >= 0, default 0 (off): a spot (within
+//                                blacklist_radius_m) where the target flown to stopped being
+//                                a frontier this many times is given up ("returned"):
+//                                frontiers that keep coming back there (explorer.hpp)
 //   stall_s               [s]    >= 0, default 0 (off): give up the target when the path left
 //                                to it has not become stall_progress_m shorter for this long
 //                                (replans to the same target do not restart the clock)
@@ -105,7 +109,7 @@
 //   no_go_clears                 integer >= 0, default 2: up to this many times, where it
 //                                would report done while no-go balls exist, clear them and
 //                                forget the targets given up (except those reached and still
-//                                frontiers) instead (explorer.hpp)
+//                                frontiers, and those returned) instead (explorer.hpp)
 //   done_after_failures          integer >= 1, default 3
 //   min_scans_before_done        integer >= 0, default 5
 //   yaw_to_heading               boolean, default true
@@ -118,7 +122,8 @@
 //   {"done", "path": [[x,y,z]...] (<= ~100), "spline": [...] (<= ~100), "carrot", "target",
 //    "clusters": [{"c": [x,y,z], "n": cells}] (the 20 best of the last replan), "frontiers",
 //    "blacklisted", "blacklist_reasons":
-//    {"goal_infeasible","no_path","exhausted","unresolved","stalled", "stuck"}, "no_go_balls",
+//    {"goal_infeasible","no_path","exhausted","unresolved","stalled","stuck","returned"},
+//    "no_go_balls",
 //    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry","stalled",
 //    "after_resolved"}, "kept_targets" (keep_target), "resolved_flight_s" (time spent with a
 //    path to a target that was no longer a frontier),
@@ -183,6 +188,7 @@ class FrontierExplorer {
     bool replan_log = false;
     bool keep_target = false;
     double resolved_replan_s = 0;
+    int resolved_returns = 0;
     double stall_s = 0;
     double stall_progress_m = 1.0;
     double stuck_s = 0;

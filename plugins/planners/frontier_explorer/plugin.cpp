@@ -92,6 +92,10 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                "replan once the target flown to is no longer a frontier and the path is this "
                "old (0 = off)",
                non_negative()),
+        integer("resolved_returns", &P::resolved_returns, "",
+                "give up a spot (blacklist_radius_m) where the target flown to stopped being a "
+                "frontier this many times: frontiers that keep coming back there (0 = off)",
+                Range{0, 1000, false, false}),
         number("stall_s", &P::stall_s, "s",
                "give up the target after this long without stall_progress_m of progress along "
                "the path (0 = off)",
@@ -163,6 +167,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.replan_log = p.replan_log;
   e.keep_target = p.keep_target;
   e.resolved_replan_s = p.resolved_replan_s;
+  e.resolved_returns = p.resolved_returns;
   e.stall_s = p.stall_s;
   e.stall_progress_m = p.stall_progress_m;
   e.stuck_s = p.stuck_s;
