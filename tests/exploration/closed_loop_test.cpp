@@ -446,8 +446,8 @@ LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) 
   std::printf(
       "resolved %d (at most %d at one spot), after_resolved replans %d, switched %d, kept %d, "
       "flown to resolved targets %.1f s, returned %d\n",
-      s.resolved, s.max_resolved_at_spot, s.after_resolved, s.switched, s.kept,
-      s.resolved_flight_s, s.returned);
+      s.resolved, s.max_resolved_at_spot, s.after_resolved, s.switched, s.kept, s.resolved_flight_s,
+      s.returned);
   return s;
 }
 

@@ -111,8 +111,8 @@ struct ExplorerParams {
   double no_go_length_m = 2.0;
   // Up to this many times, where the explorer would report done while no-go balls exist, it
   // clears them instead and forgets every target given up except those reached and still a
-  // frontier or returned (held, stalled, unreachable: the hold may have been for a while, and the balls
-  // may be what cut the others off). 0: done as the balls leave it (session 22).
+  // frontier or returned (held, stalled, unreachable: the hold may have been for a while, and the
+  // balls may be what cut the others off). 0: done as the balls leave it (session 22).
   int no_go_clears = 2;
   int done_after_failures = 3;
   int min_scans_before_done = 5;
