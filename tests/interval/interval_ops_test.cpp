@@ -344,6 +344,56 @@ TEST(IntervalSinCos, EnclosesSinAndCosIncludingExtremes) {
   }
 }
 
+// sin_cos's round-to-nearest window (detail::NearestWindow: MXCSR alone on x86-64) gives libm
+// the same bits as a window made with fesetround, on arguments of every magnitude (the large
+// ones take glibc's slow range reduction), and restores the caller's mode (both the C mode and
+// MXCSR: an interval operation after it must round upward again).
+TEST(IntervalSinCos, NearestWindowGivesFesetroundsLibmBits) {
+  std::mt19937_64 rng(0x51CC05u);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  RoundingGuard guard;
+  long differ = 0;
+  for (int k = 0; k < 200000; ++k) {
+    double x = uni(rng);
+    switch (k % 5) {
+      case 1:
+        x *= 10;
+        break;
+      case 2:
+        x *= 1e6;
+        break;
+      case 3:
+        x = std::ldexp(x, static_cast<int>(rng() % 1000));
+        break;
+      case 4:
+        x = std::ldexp(x, -static_cast<int>(rng() % 1000));
+        break;
+      default:
+        break;
+    }
+    double s1 = 0, c1 = 0, s2 = 0, c2 = 0;
+    {
+      const int mode = std::fegetround();
+      std::fesetround(FE_TONEAREST);
+      ::sincos(x, &s1, &c1);
+      std::fesetround(mode);
+    }
+    {
+      const detail::NearestWindow window;
+      ::sincos(x, &s2, &c2);
+    }
+    if (std::bit_cast<std::uint64_t>(s1) != std::bit_cast<std::uint64_t>(s2) ||
+        std::bit_cast<std::uint64_t>(c1) != std::bit_cast<std::uint64_t>(c2))
+      ++differ;
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_EQ(std::fegetround(), FE_UPWARD);
+  // Upward rounding is back in effect for SSE arithmetic: 1 + 2^-60 rounds up to next(1).
+  volatile double tiny = 0x1p-60;
+  const double one_up = 1.0 + tiny;
+  EXPECT_GT(one_up, 1.0);
+}
+
 // The widening's inline next-double (WidenedTransc::down/up) is std::nextafter toward -inf/+inf.
 TEST(IntervalWidening, DownAndUpAreNextafter) {
   using W = detail::WidenedTransc<double>;

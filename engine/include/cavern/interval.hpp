@@ -72,6 +72,39 @@ struct WidenedTransc : boost::numeric::interval_lib::rounded_arith_opp<T> {
   T atan_up(const T& x) { return up(up(std::atan(x))); }
 };
 
+// Round-to-nearest for the lifetime of the object, for calls into libm only (cavern::sin_cos);
+// restores the previous mode after. On x86-64 with SSE math only MXCSR is switched (two
+// ldmxcsr, ~11 ns the pair here, against ~26 ns for fesetround's pair, which also rewrites the
+// x87 control word): double arithmetic and glibc's sin/cos/sincos use SSE only, and glibc's
+// switch to round-to-nearest inside them reads MXCSR alone (SET_RESTORE_ROUND_53BIT is the
+// SSE variant on x86-64), so the libm results are the same bits as under fesetround
+// (tests/interval checks sincos on random arguments in both windows). The x87 control word
+// keeps the caller's mode. Volatile asm with a memory clobber: the libm calls, which write
+// their results to memory, are not moved across the switches. Elsewhere fesetround.
+class NearestWindow {
+ public:
+#if defined(__x86_64__) && defined(__SSE2_MATH__) && defined(__GNUC__)
+  NearestWindow() {
+    asm volatile("stmxcsr %0" : "=m"(saved_) : : "memory");
+    const unsigned nearest = saved_ & ~0x6000u;  // RC bits 13-14 = 00: round to nearest
+    asm volatile("ldmxcsr %0" : : "m"(nearest) : "memory");
+  }
+  ~NearestWindow() { asm volatile("ldmxcsr %0" : : "m"(saved_) : "memory"); }
+
+ private:
+  unsigned saved_ = 0;
+#else
+  NearestWindow() : saved_(std::fegetround()) { std::fesetround(FE_TONEAREST); }
+  ~NearestWindow() { std::fesetround(saved_); }
+
+ private:
+  int saved_;
+#endif
+ public:
+  NearestWindow(const NearestWindow&) = delete;
+  NearestWindow& operator=(const NearestWindow&) = delete;
+};
+
 }  // namespace detail
 
 namespace bi = boost::numeric::interval_lib;
@@ -128,7 +161,8 @@ inline IntervalRaw sqrt2_interval() { return IntervalRaw(0x1.6a09e667f3bccp+0, 0
 //    in ONE round-to-nearest window instead (the result is the same in either mode; a libm
 //    that honoured the mode would still be within 1 ulp in round-to-nearest). The window
 //    holds only libm calls: the endpoints are read before and widened after, and the calls
-//    (sincos, as sin and cos in one) cannot be moved across fesetround.
+//    (sincos, as sin and cos in one) cannot be moved across the mode switch (an opaque call
+//    or a volatile asm with a memory clobber, detail::NearestWindow).
 // Non-finite or empty intervals fall back to Boost's sin/cos.
 inline void sin_cos(const IntervalRaw* x, size_t n, IntervalRaw* s, IntervalRaw* c) {
   constexpr size_t kChunk = 8;
@@ -164,10 +198,8 @@ inline void sin_cos(const IntervalRaw* x, size_t n, IntervalRaw* s, IntervalRaw*
     end[calls++] = u;
   }
   if (calls > 0) {
-    const int mode = std::fegetround();
-    std::fesetround(FE_TONEAREST);
+    const detail::NearestWindow window;
     for (size_t j = 0; j < calls; ++j) ::sincos(end[j], &sv[j], &cv[j]);
-    std::fesetround(mode);
   }
   size_t j = 0;
   for (size_t k = 0; k < n; ++k) {
