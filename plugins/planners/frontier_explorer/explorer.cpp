@@ -64,7 +64,7 @@ Explorer::Explorer(const ExplorerParams& p)
 Explorer::~Explorer() = default;
 
 namespace {
-// the give-up reasons' names (Explorer's kGoalInfeasible ... kStuck), in the diagnostics
+// the give-up reasons' names (Explorer's kGoalInfeasible ... kReturned), in the diagnostics
 constexpr const char* kGiveUpNames[] = {"goal_infeasible", "no_path", "exhausted", "unresolved",
                                         "stalled",         "stuck",   "returned"};
 // A failed search that died next to the start says nothing about the target: the vehicle is
@@ -302,13 +302,11 @@ void Explorer::clear_no_go() {
 }
 
 void Explorer::note_resolved(const Vec3& target) {
-  for (ResolvedSpot& s : resolved_spots_)
-    if (dist(s.at, target) <= p_.blacklist_radius_m) {
-      if (++s.n == p_.resolved_returns) give_up(s.at, kReturned);
-      return;
-    }
-  resolved_spots_.push_back({target, 1});
-  if (p_.resolved_returns == 1) give_up(target, kReturned);
+  auto spot = std::find_if(resolved_spots_.begin(), resolved_spots_.end(), [&](const ResolvedSpot& s) {
+    return dist(s.at, target) <= p_.blacklist_radius_m;
+  });
+  if (spot == resolved_spots_.end()) spot = resolved_spots_.insert(spot, {target, 0});
+  if (++spot->n == p_.resolved_returns) give_up(spot->at, kReturned);
 }
 
 std::unordered_set<uint64_t> Explorer::no_go_cells(const Vec3& pos) const {
