@@ -302,9 +302,9 @@ void Explorer::clear_no_go() {
 }
 
 void Explorer::note_resolved(const Vec3& target) {
-  auto spot = std::find_if(resolved_spots_.begin(), resolved_spots_.end(), [&](const ResolvedSpot& s) {
-    return dist(s.at, target) <= p_.blacklist_radius_m;
-  });
+  auto spot = std::find_if(
+      resolved_spots_.begin(), resolved_spots_.end(),
+      [&](const ResolvedSpot& s) { return dist(s.at, target) <= p_.blacklist_radius_m; });
   if (spot == resolved_spots_.end()) spot = resolved_spots_.insert(spot, {target, 0});
   if (++spot->n == p_.resolved_returns) give_up(spot->at, kReturned);
 }
