@@ -508,5 +508,72 @@ TEST(ClosedLoop, FrontiersThatKeepComingBackAreGivenUp) {
   EXPECT_GE(on.coverage, 0.99);
 }
 
+// gain_weight on a hand-built map: a free room 6 m x 2 m x 2 m open at both ends, the two
+// ends alike (the same frontier cells), the vehicle 0.2 m nearer the -x end. That end opens
+// on a pocket 0.4 m deep (then rock), the +x end on unknown space. Size and distance take the
+// pocket; the information gain takes the open end.
+double first_target_x(double gain_weight) {
+  ExplorerParams p;
+  p.gain_weight = gain_weight;
+  Explorer ex(p);
+  OctoMapper& m = ex.map();
+  for (int x = -4; x < 60; ++x)
+    for (int y = -1; y <= 10; ++y)
+      for (int z = -1; z <= 10; ++z) {
+        const bool in = y >= 0 && y < 10 && z >= 0 && z < 10;
+        if (in && x >= 0 && x < 30)
+          m.set_cell({x, y, z}, CellState::Free);
+        else if (!in && x < 30)
+          m.set_cell({x, y, z}, CellState::Occupied);  // walls, floor, ceiling
+        else if (x < -2)
+          m.set_cell({x, y, z}, CellState::Occupied);  // the pocket's end
+        // the pocket (x -2, -1) and x >= 30 stay unknown
+      }
+  const cavern_scan empty{};
+  ex.step(0, {2.8, 1.0, 1.0}, 0, &empty);
+  const auto j = nlohmann::json::parse(ex.diagnostics_json());
+  EXPECT_EQ(ex.replans(), 1u);
+  EXPECT_EQ(j["planning"]["gain_evals"].get<size_t>() > 0, gain_weight > 0);
+  return j["target"][0].get<double>();
+}
+
+TEST(ClosedLoop, GainRankingPrefersTheOpenEndToAPocket) {
+  EXPECT_LT(first_target_x(0), 1.0) << "size and distance did not take the nearer pocket";
+  EXPECT_GT(first_target_x(1), 5.0) << "the gain did not take the open end";
+}
+
+// Information-gain ranking (gain_weight 1) explores the worlds to the end, alone and with the
+// paper-cave runs' planner settings (README, session 28). Clearance is not checked: alone, the
+// gain's different order of targets in the L brought a replan near the inner corner that cut
+// it (0.13 m; CommittedTargetsCoverAndAreDone shows the two settings that stop that).
+TEST(ClosedLoop, GainRankingCoversAndIsDone) {
+  const test::World ring{{test::Box{{0, 0, 0}, {16, 3, 3}}, test::Box{{13, 0, 0}, {16, 16, 3}},
+                          test::Box{{0, 13, 0}, {16, 16, 3}}, test::Box{{0, 0, 0}, {3, 16, 3}}}};
+  ExplorerParams p;
+  p.replan_log = true;
+  p.gain_weight = 1.0;
+  for (const bool cave_settings : {false, true}) {
+    if (cave_settings) {
+      p.keep_target = true;
+      p.resolved_replan_s = 2.0;
+      p.relaxed_start_tight = true;
+      p.waypoint_max_deviation_m = 0.15;
+      p.rank_by_path = true;
+      p.resolved_returns = 3;
+    }
+    const LogStats room = log_stats(p, test::box_room({0, 0, 0}, {10, 7, 3}), 240);
+    const LogStats l = log_stats(p, test::l_corridor(), 300);
+    const LogStats r = log_stats(p, ring, 300);
+    std::printf("gain ranking%s: done at room %.1f s, L %.1f s, ring %.1f s\n",
+                cave_settings ? " with the cave settings" : "", room.t_done, l.t_done, r.t_done);
+    EXPECT_GT(room.t_done, 0) << "never reported done";
+    EXPECT_GE(room.coverage, 0.97);
+    EXPECT_GT(l.t_done, 0) << "never reported done";
+    EXPECT_GE(l.coverage, 0.95);
+    EXPECT_GT(r.t_done, 0) << "never reported done";
+    EXPECT_GE(r.coverage, 0.99);
+  }
+}
+
 }  // namespace
 }  // namespace cavern::explore

@@ -228,6 +228,45 @@ AStarParams maze_params() {
   return p;
 }
 
+// view_gain: unknown cells count until a ray's first occupied cell, free and occupied cells
+// never count, and only what the +-10 deg fan reaches does.
+TEST(ViewGain, CountsUnknownCellsUpToTheFirstWall) {
+  const Vec3 from{0.1, 0.1, 0.1};  // the centre of cell (0, 0, 0)
+  HashGrid open(0.2);
+  const size_t all = view_gain(open, from, 5.0), near = view_gain(open, from, 2.5);
+  // 96 rays of 25 cells each, shared near the origin
+  EXPECT_GT(all, 1500u);
+  EXPECT_LE(all, 96u * 26u);
+  EXPECT_LT(near, all / 2);
+  // a wall at x = 1 m: the rays towards +x stop there (those within about 10 deg of +-y pass it
+  // within 5 m), those towards -x see as before
+  HashGrid wall(0.2);
+  for (int y = -30; y <= 30; ++y)
+    for (int z = -10; z <= 10; ++z) wall.set({5, y, z}, CellState::Occupied);
+  const size_t walled = view_gain(wall, from, 5.0);
+  EXPECT_LT(walled, all * 7 / 10);
+  EXPECT_GT(walled, all / 2);
+  // the same wall one cell further on lets more through
+  HashGrid wall2(0.2);
+  for (int y = -30; y <= 30; ++y)
+    for (int z = -10; z <= 10; ++z) wall2.set({6, y, z}, CellState::Occupied);
+  EXPECT_GT(view_gain(wall2, from, 5.0), walled);
+  // all known free within the range: nothing to gain
+  HashGrid known(0.2);
+  for (int x = -27; x <= 27; ++x)
+    for (int y = -27; y <= 27; ++y)
+      for (int z = -10; z <= 10; ++z) known.set({x, y, z}, CellState::Free);
+  EXPECT_EQ(view_gain(known, from, 5.0), 0u);
+  // unknown only 2 m and more above: out of the +-10 deg fan within 5 m (5 sin 10 deg = 0.87 m)
+  HashGrid ceiling(0.2);
+  for (int x = -27; x <= 27; ++x)
+    for (int y = -27; y <= 27; ++y)
+      for (int z = -10; z < 10; ++z) ceiling.set({x, y, z}, CellState::Free);
+  EXPECT_EQ(view_gain(ceiling, from, 5.0), 0u);
+  ceiling.set({10, 0, 2}, CellState::Unknown);  // 2.0-2.2 m ahead, 0.45 m up: the +10 deg ray
+  EXPECT_EQ(view_gain(ceiling, from, 5.0), 1u);
+}
+
 TEST(AStar, ShortestPathInAMaze) {
   Maze mz(10, 10, kMaze);
   const AStarParams p = maze_params();

@@ -88,6 +88,32 @@ bool Explorer::blacklisted(const Vec3& c) const {
   return false;
 }
 
+size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m) {
+  constexpr int kAzimuths = 32;
+  constexpr double kElevationsDeg[] = {-10.0, 0.0, 10.0};
+  const double step = 0.5 * q.resolution();
+  std::vector<uint64_t> seen;
+  for (const double el_deg : kElevationsDeg) {
+    const double el = el_deg * M_PI / 180.0;
+    for (int a = 0; a < kAzimuths; ++a) {
+      const double az = 2.0 * M_PI * a / kAzimuths;
+      const Vec3 d{std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)};
+      uint64_t last = ~0ull;
+      for (double s = step; s <= range_m; s += step) {
+        const GridKey k = q.key(from + s * d);
+        const uint64_t pk = pack(k);
+        if (pk == last) continue;
+        last = pk;
+        const CellState st = q.state(k);
+        if (st == CellState::Occupied) break;
+        if (st == CellState::Unknown) seen.push_back(pk);
+      }
+    }
+  }
+  std::sort(seen.begin(), seen.end());
+  return static_cast<size_t>(std::unique(seen.begin(), seen.end()) - seen.begin());
+}
+
 bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   const double c0 = thread_cpu_s();
   ++replans_;
@@ -154,26 +180,39 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
       }
   }
   std::vector<std::pair<double, size_t>> ranked;
+  std::vector<double> prize(cl.size(), 0.0);  // the score without the distance
   for (size_t i = 0; i < cl.size(); ++i) {
     const Vec3 c = map_->center(cl[i].target);
     if (blacklisted(c)) continue;
-    const double score = p_.size_weight * std::log1p(static_cast<double>(cl[i].size)) -
-                         p_.distance_weight * dist(c, pos);
-    ranked.push_back({-score, i});
+    prize[i] = p_.size_weight * std::log1p(static_cast<double>(cl[i].size));
+    ranked.push_back({p_.distance_weight * dist(c, pos) - prize[i], i});
   }
   std::sort(ranked.begin(), ranked.end());
+  if (p_.gain_weight > 0) {
+    // the gain_candidates best get their view's gain and are ranked again, ahead of the rest
+    const size_t n = std::min(ranked.size(), static_cast<size_t>(p_.gain_candidates));
+    for (size_t j = 0; j < n; ++j) {
+      const size_t i = ranked[j].second;
+      const double g = p_.gain_weight * std::log1p(static_cast<double>(
+                                            view_gain(*map_, map_->center(cl[i].target),
+                                                      p_.gain_range_m)));
+      ++gain_evals_;
+      prize[i] += g;
+      ranked[j].first -= g;
+    }
+    std::sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(n));
+  }
   // With rank_by_path, a search that ran out of expansions before reaching any of the
   // candidates falls back to A* towards them in rank order (directed, it reaches farther).
   bool directed = !p_.rank_by_path && !ok;
   if (p_.rank_by_path && !ranked.empty() && !ok) {
     std::vector<Vec3> goals;
-    std::vector<double> prize;
+    std::vector<double> prizes;
     for (size_t j = 0; j < ranked.size() && j < static_cast<size_t>(p_.path_candidates); ++j) {
-      const Cluster& c = cl[ranked[j].second];
-      goals.push_back(map_->center(c.target));
-      prize.push_back(p_.size_weight * std::log1p(static_cast<double>(c.size)));
+      goals.push_back(map_->center(cl[ranked[j].second].target));
+      prizes.push_back(prize[ranked[j].second]);
     }
-    const BestTargetResult b = astar.plan_best(pos, goals, prize, p_.distance_weight);
+    const BestTargetResult b = astar.plan_best(pos, goals, prizes, p_.distance_weight);
     ++astar_calls_;
     astar_expansions_ += b.path.expansions;
     const bool any_feasible = std::count(b.infeasible.begin(), b.infeasible.end(), false) > 0;
@@ -457,7 +496,8 @@ std::string Explorer::diagnostics_json() const {
            {"ms_per_replan", 1e3 * plan_cpu_s_ / nr},
            {"max_ms_per_replan", 1e3 * plan_cpu_max_s_},
            {"astar_calls", astar_calls_},
-           {"astar_expansions", astar_expansions_}}}};
+           {"astar_expansions", astar_expansions_},
+           {"gain_evals", gain_evals_}}}};
   json why = json::object();
   for (int k = 0; k < kGiveUpReasons; ++k) why[kGiveUpNames[k]] = blacklist_why_[k];
   j["blacklist_reasons"] = std::move(why);

@@ -64,6 +64,15 @@ struct ExplorerParams {
   double distance_weight = 0.1;  // 1/m
   bool rank_by_path = false;     // the score's distance is the A* cost (AStar::plan_best)
   int path_candidates = 12;      // best-ranked clusters compared by path cost
+  // Information gain (session 28; gain_weight 0 = off): the gain_candidates best-ranked
+  // clusters get gain_weight * ln(1 + gain) added to their score and are ranked again ahead of
+  // the rest, where gain = the distinct unknown cells that rays from the cluster's target cell
+  // pass before an occupied cell, within gain_range_m, over 32 azimuths at -10, 0 and +10 deg
+  // of elevation (inside the LIDAR's fan). A frontier at a shadow or a crack the scans will
+  // fill in anyway sees few unknown cells; the advancing edge of a gallery sees many.
+  double gain_weight = 0;
+  double gain_range_m = 5.0;
+  int gain_candidates = 24;
   int max_targets_per_replan = 6;
   int max_expansions = 200000;
   double waypoint_spacing_m = 1.0;
@@ -135,6 +144,11 @@ ReplanReason replan_reason(bool has_path, double t, double path_t0, double remai
 // from index `from` on.
 bool path_blocked(const OccupancyQuery& q, const std::vector<SplineSample>& samples, size_t from,
                   const std::vector<GridKey>& occupied, double clearance);
+
+// The information gain of a view from `from` (ExplorerParams::gain_weight): the distinct
+// unknown cells that rays from it pass before their first occupied cell, within range_m, over
+// 32 azimuths at -10, 0 and +10 deg of elevation, sampled every half cell.
+size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m);
 
 struct Command {
   double v[4] = {0, 0, 0, 0};
@@ -229,6 +243,7 @@ class Explorer {
   double plan_cpu_s_ = 0, plan_cpu_max_s_ = 0;
   double frontier_cpu_s_ = 0;
   size_t astar_calls_ = 0, astar_expansions_ = 0;
+  size_t gain_evals_ = 0;  // view_gain calls (gain_weight)
   // why targets were given up: no traversable cell near it, A* found none, A* ran out of
   // expansions, reached and still a frontier, no progress towards it for stall_s, the
   // vehicle held in place for stuck_s on the way to it, resolved there resolved_returns times

@@ -67,6 +67,14 @@
 //                                (astar.hpp: plan_best), so a cluster behind a wall is not
 //                                "close"
 //   path_candidates              integer >= 1, default 12: clusters per search ("path")
+//   gain_weight                  >= 0, default 0 (off): when > 0, the gain_candidates
+//                                best-ranked clusters get gain_weight * ln(1 + gain) added to
+//                                their score and are ranked again ahead of the rest; gain =
+//                                the distinct unknown cells that 96 rays from the cluster's
+//                                target (32 azimuths at -10, 0, +10 deg) pass before their
+//                                first occupied cell within gain_range_m (explorer.hpp)
+//   gain_range_m          [m]    > 0, default 5
+//   gain_candidates              integer >= 1, default 24
 //   max_targets_per_replan       integer >= 1, default 6: A* attempts per replan
 //   max_expansions               integer >= 1000, default 200000: per A* call
 //   waypoint_spacing_m    [m]    > 0, default 1
@@ -177,6 +185,9 @@ class FrontierExplorer {
     double distance_weight = 0.1;
     std::string target_distance = "euclidean";
     int path_candidates = 12;
+    double gain_weight = 0;
+    double gain_range_m = 5.0;
+    int gain_candidates = 24;
     int max_targets_per_replan = 6;
     int max_expansions = 200000;
     double waypoint_spacing_m = 1.0;

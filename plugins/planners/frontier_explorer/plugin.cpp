@@ -60,6 +60,14 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
         integer("path_candidates", &P::path_candidates, "",
                 "clusters compared by path cost per replan (target_distance path)",
                 Range{1, 1000, false, false}),
+        number("gain_weight", &P::gain_weight, "",
+               "score weight of ln(1 + the unknown cells a view from the target sees; 0 = off)",
+               non_negative()),
+        number("gain_range_m", &P::gain_range_m, "m", "range of the information gain's rays",
+               positive()),
+        integer("gain_candidates", &P::gain_candidates, "",
+                "best-ranked clusters whose information gain is computed per replan",
+                Range{1, 1000, false, false}),
         integer("max_targets_per_replan", &P::max_targets_per_replan, "", "A* attempts per replan",
                 Range{1, 1000, false, false}),
         integer("max_expansions", &P::max_expansions, "", "A* node expansions per call",
@@ -156,6 +164,9 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.distance_weight = p.distance_weight;
   e.rank_by_path = p.target_distance == "path";
   e.path_candidates = p.path_candidates;
+  e.gain_weight = p.gain_weight;
+  e.gain_range_m = p.gain_range_m;
+  e.gain_candidates = p.gain_candidates;
   e.max_targets_per_replan = p.max_targets_per_replan;
   e.max_expansions = p.max_expansions;
   e.waypoint_spacing_m = p.waypoint_spacing_m;
