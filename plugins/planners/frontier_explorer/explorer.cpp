@@ -193,9 +193,8 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     const size_t n = std::min(ranked.size(), static_cast<size_t>(p_.gain_candidates));
     for (size_t j = 0; j < n; ++j) {
       const size_t i = ranked[j].second;
-      const double g = p_.gain_weight * std::log1p(static_cast<double>(
-                                            view_gain(*map_, map_->center(cl[i].target),
-                                                      p_.gain_range_m)));
+      const double g = p_.gain_weight * std::log1p(static_cast<double>(view_gain(
+                                            *map_, map_->center(cl[i].target), p_.gain_range_m)));
       ++gain_evals_;
       prize[i] += g;
       ranked[j].first -= g;
