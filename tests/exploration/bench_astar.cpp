@@ -1,5 +1,5 @@
 // cavern_bench_astar MAP.bt --from X Y Z [--targets N] [--per-replan K] [--radius R]
-//                   [--margin M] [--tight M] [--goal-tol D] [--max-exp N]
+//                   [--margin M] [--tight M] [--goal-tol D] [--max-exp N] [--gain-range R]
 // A* of frontier_explorer on a run's saved map (RUN_DIR/map.bt): from the cell at --from (e.g.
 // the run's last position) to N frontier cells (free cells next to unknown space, every k-th in
 // key order, at least 5 m away), K targets per AStar object as in one replan. Run twice in one
@@ -7,7 +7,8 @@
 // cell states; prints calls, outcomes, expansions and CPU seconds of each, and whether every
 // path is the same. Defaults are the paper-cave runs' planner settings (quadrotor16's 0.25 m
 // radius, clearance margin 0.5 m, tight passages 0.25 m, goal tolerance 1.2 m, 400k
-// expansions).
+// expansions). Then times view_gain (the information gain of gain_weight, explorer.hpp) at
+// every target, with --gain-range R (default 5 m).
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include "planners/frontier_explorer/astar.hpp"
+#include "planners/frontier_explorer/explorer.hpp"
 #include "planners/frontier_explorer/octo_map.hpp"
 
 namespace {
@@ -64,7 +66,7 @@ int main(int argc, char** argv) {
   Vec3 from{0, 0, 0};
   bool have_from = false;
   size_t n_targets = 60, per_replan = 6;
-  double radius = 0.25, margin = 0.5, tight = 0.25, goal_tol = 1.2;
+  double radius = 0.25, margin = 0.5, tight = 0.25, goal_tol = 1.2, gain_range = 5.0;
   size_t max_exp = 400000;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -91,13 +93,16 @@ int main(int argc, char** argv) {
       need(1), tight = std::atof(argv[++i]);
     } else if (a == "--goal-tol") {
       need(1), goal_tol = std::atof(argv[++i]);
+    } else if (a == "--gain-range") {
+      need(1), gain_range = std::atof(argv[++i]);
     } else if (a == "--max-exp") {
       need(1), max_exp = std::strtoull(argv[++i], nullptr, 10);
     } else if (path.empty() && a[0] != '-') {
       path = a;
     } else {
       std::cerr << "usage: cavern_bench_astar MAP.bt --from X Y Z [--targets N] [--per-replan K] "
-                   "[--radius R] [--margin M] [--tight M] [--goal-tol D] [--max-exp N]\n";
+                   "[--radius R] [--margin M] [--tight M] [--goal-tol D] [--max-exp N] "
+                   "[--gain-range R]\n";
       return 2;
     }
   }
@@ -152,6 +157,15 @@ int main(int argc, char** argv) {
               << o.infeasible << " goal infeasible; " << o.expansions << " expansions in "
               << o.cpu_s << " s CPU (" << 1e6 * o.cpu_s / double(std::max<size_t>(1, o.expansions))
               << " us each)\n";
+  }
+  {
+    size_t total = 0;
+    const double c0 = cpu_now();
+    for (const Vec3& t : targets) total += view_gain(map, t, gain_range);
+    const double cpu = cpu_now() - c0;
+    std::cout << "  view_gain (range " << gain_range << " m): mean "
+              << double(total) / double(std::max<size_t>(1, targets.size())) << " unknown cells, "
+              << 1e6 * cpu / double(std::max<size_t>(1, targets.size())) << " us CPU each\n";
   }
   const bool same = res[0].paths == res[1].paths && res[0].expansions == res[1].expansions;
   std::cout << "  ratio " << res[1].cpu_s / res[0].cpu_s << "; paths "
