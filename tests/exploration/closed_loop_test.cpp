@@ -206,8 +206,7 @@ struct RingRun {
 };
 
 RingRun ring_with_held_band(double stuck_s, double t_max, int clears) {
-  const test::World w{{test::Box{{0, 0, 0}, {16, 3, 3}}, test::Box{{13, 0, 0}, {16, 16, 3}},
-                       test::Box{{0, 13, 0}, {16, 16, 3}}, test::Box{{0, 0, 0}, {3, 16, 3}}}};
+  const test::World w = test::square_ring();
   ExplorerParams p;
   p.stuck_s = stuck_s;
   p.no_go_clears = clears;
@@ -473,8 +472,7 @@ TEST(ClosedLoop, KeptTargetsAreNotSwitchedAtStaleReplans) {
   ExplorerParams p;
   p.replan_log = true;
   p.replan_period_s = 1.0;  // many stale replans
-  const test::World ring{{test::Box{{0, 0, 0}, {16, 3, 3}}, test::Box{{13, 0, 0}, {16, 16, 3}},
-                          test::Box{{0, 13, 0}, {16, 16, 3}}, test::Box{{0, 0, 0}, {3, 16, 3}}}};
+  const test::World ring = test::square_ring();
   const LogStats off = log_stats(p, ring, 120);
   p.keep_target = true;
   const LogStats on = log_stats(p, ring, 120);
@@ -494,8 +492,7 @@ TEST(ClosedLoop, FrontiersThatKeepComingBackAreGivenUp) {
   ExplorerParams p;
   p.replan_log = true;
   p.resolved_replan_s = 1.0;
-  const test::World ring{{test::Box{{0, 0, 0}, {16, 3, 3}}, test::Box{{13, 0, 0}, {16, 16, 3}},
-                          test::Box{{0, 13, 0}, {16, 16, 3}}, test::Box{{0, 0, 0}, {3, 16, 3}}}};
+  const test::World ring = test::square_ring();
   const LogStats off = log_stats(p, ring, 200);
   p.resolved_returns = 3;
   const LogStats on = log_stats(p, ring, 200);
@@ -547,8 +544,7 @@ TEST(ClosedLoop, GainRankingPrefersTheOpenEndToAPocket) {
 // gain's different order of targets in the L brought a replan near the inner corner that cut
 // it (0.13 m; CommittedTargetsCoverAndAreDone shows the two settings that stop that).
 TEST(ClosedLoop, GainRankingCoversAndIsDone) {
-  const test::World ring{{test::Box{{0, 0, 0}, {16, 3, 3}}, test::Box{{13, 0, 0}, {16, 16, 3}},
-                          test::Box{{0, 13, 0}, {16, 16, 3}}, test::Box{{0, 0, 0}, {3, 16, 3}}}};
+  const test::World ring = test::square_ring();
   ExplorerParams p;
   p.replan_log = true;
   p.gain_weight = 1.0;

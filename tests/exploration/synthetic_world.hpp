@@ -75,6 +75,12 @@ inline World l_corridor() {
   return World{{Box{{0, 0, 0}, {12, 3, 3}}, Box{{9, 0, 0}, {12, 10, 3}}}};
 }
 
+// A square ring of 3 m wide corridors round a 10 m x 10 m block: 16 m x 16 m x 3 m outside.
+inline World square_ring() {
+  return World{{Box{{0, 0, 0}, {16, 3, 3}}, Box{{13, 0, 0}, {16, 16, 3}},
+                Box{{0, 13, 0}, {16, 16, 3}}, Box{{0, 0, 0}, {3, 16, 3}}}};
+}
+
 // Points, origins and misses of one scan; `scan()` views them as a cavern_scan.
 struct SyntheticScan {
   std::vector<double> points, origins, times, miss_dirs, miss_origins;
