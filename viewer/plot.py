@@ -11,6 +11,10 @@ Run folder (has timeseries.csv; columns are read by header name, unknown columns
   coverage.png  coverage over time: a `coverage` column of timeseries.csv, else coverage.csv
                 (t,coverage); only when present
   timing.png    filter chain time per control tick (timing.csv t,filter_us); when present
+  exploration.png  top-down map of coverage_map.csv (x,y,free,known,t_first per column of
+                the ground-truth free grid): each column coloured by when its first free voxel
+                became known, red where none ever did, with the flight path (x, y), the start
+                and each contact (collided turning 1); when present
 
 Comparison folder (has comparison.json, written by `cavern compare`):
   {"runs": [{"scenario": str, "variant": str|null, "seed": int, "summary": {...}|absent,
@@ -215,7 +219,71 @@ def plot_run(d, out, fmt, plt):
             ax.set_ylabel("filter chain (us)")
             ax.set_title(f"{name}: filter time per control tick")
             save(fig, "timing", {"t": tm["t"], "filter_us": tm["filter_us"]})
+    # 6. exploration map (top down)
+    cm_path = os.path.join(d, "coverage_map.csv")
+    if os.path.isfile(cm_path):
+        cm = read_csv(cm_path)
+        need = ("x", "y", "free", "known", "t_first")
+        missing = [c for c in need if c not in cm]
+        if missing:
+            raise InputError(f"{cm_path}: expected columns {','.join(need)}, "
+                             f"missing {','.join(missing)}")
+        if cm["x"]:
+            save(exploration_map(cm, ts, name, plt), "exploration",
+                 {k: cm[k] for k in need})
     return figs
+
+
+def column_spacing(vals):
+    """The grid's voxel size: the smallest gap between distinct column coordinates."""
+    u = sorted(set(vals))
+    gaps = [b - a for a, b in zip(u, u[1:]) if b - a > 1e-9]
+    return min(gaps) if gaps else 1.0
+
+
+def exploration_map(cm, ts, name, plt):
+    """coverage_map.csv's columns seen from above: coloured by when they were first known,
+    red where no free voxel of the column ever was; the flight path over them."""
+    import numpy as np
+    from matplotlib.colors import ListedColormap
+    x, y = np.array(cm["x"]), np.array(cm["y"])
+    v = min(column_spacing(cm["x"]), column_spacing(cm["y"]))
+    i = np.rint((x - x.min()) / v).astype(int)
+    j = np.rint((y - y.min()) / v).astype(int)
+    first = np.full((j.max() + 1, i.max() + 1), np.nan)
+    never = np.full_like(first, np.nan)
+    tf = np.array(cm["t_first"])
+    first[j, i] = tf
+    never[j, i] = np.where(np.isnan(tf), 1.0, np.nan)
+    ext = (x.min() - v / 2, x.max() + v / 2, y.min() - v / 2, y.max() + v / 2)
+    span = (ext[1] - ext[0], ext[3] - ext[2])
+    w = 8.0
+    fig, ax = plt.subplots(figsize=(w, min(14.0, max(3.0, w * span[1] / span[0] * 0.9))))
+    im = ax.imshow(first, origin="lower", extent=ext, cmap="viridis", interpolation="nearest")
+    ax.imshow(never, origin="lower", extent=ext, cmap=ListedColormap(["tab:red"]),
+              interpolation="nearest", vmin=0, vmax=1)
+    px, py = ts.get("x"), ts.get("y")
+    if px is not None and py is not None:
+        ax.plot(px, py, color="k", lw=0.4, alpha=0.6, label="flight path")
+        ax.plot(px[:1], py[:1], marker="^", color="w", mec="k", ms=8, ls="", label="start")
+        hit = ts.get("collided")
+        if hit is not None:
+            k = [n for n in range(1, len(hit)) if hit[n] > 0.5 and not hit[n - 1] > 0.5]
+            if hit and hit[0] > 0.5:
+                k.insert(0, 0)
+            if k:
+                ax.plot([px[n] for n in k], [py[n] for n in k], marker="x", color="m", ms=9,
+                        mew=2, ls="", label="contact")
+    free, known = sum(cm["free"]), sum(cm["known"])
+    cov = known / free if free else math.nan
+    ax.set_aspect("equal")
+    ax.grid(False)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{name}: first known (s); red: never known (coverage {cov:.3f})")
+    fig.colorbar(im, ax=ax, shrink=0.6, label="time first known (s)")
+    ax.legend(loc="upper right", fontsize=8)
+    return fig
 
 
 # ---------------------------------------------------------------- comparison folder

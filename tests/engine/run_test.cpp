@@ -401,6 +401,33 @@ TEST(Run, ConstantVelocityMappedFliesTheSameCommandAndMapsTheWall) {
   EXPECT_FALSE(fs::exists(dir / "plain/map.bt"));
   EXPECT_TRUE(fs::exists(dir / "mapped/map.bt"));
   Json s = read_json(dir / "mapped/summary.json");
+  // coverage_map.csv: the same coverage, counted by column, stamped within the run
+  EXPECT_FALSE(fs::exists(dir / "plain/coverage_map.csv"));
+  auto cm = read_csv(dir / "mapped/coverage_map.csv");
+  ASSERT_FALSE(cm["x"].empty());
+  double free = 0, known = 0;
+  size_t stamped = 0, complete = 0;
+  for (size_t i = 0; i < cm["x"].size(); ++i) {
+    free += cm["free"][i];
+    known += cm["known"][i];
+    EXPECT_EQ(cm["known"][i] > 0, !std::isnan(cm["t_first"][i])) << "row " << i;
+    EXPECT_EQ(cm["known"][i] == cm["free"][i], !std::isnan(cm["t_all"][i])) << "row " << i;
+    if (cm["known"][i] > 0) {
+      ++stamped;
+      EXPECT_GT(cm["t_first"][i], 0.0);
+      EXPECT_LE(cm["t_first"][i], 1.2 + 1e-9);
+    }
+    if (cm["known"][i] == cm["free"][i]) {
+      ++complete;
+      EXPECT_GE(cm["t_all"][i], cm["t_first"][i]);
+    }
+  }
+  EXPECT_GT(stamped, 0u);
+  EXPECT_GT(complete, 0u);
+  EXPECT_LT(complete, cm["x"].size());
+  EXPECT_NEAR(known / free, s["coverage"].get<double>(), 1e-12);
+  run("mapped_1", mapped + " --threads 1");  // byte for byte whatever the thread count
+  EXPECT_EQ(read_text(dir / "mapped/coverage_map.csv"), read_text(dir / "mapped_1/coverage_map.csv"));
   EXPECT_GE(s["planner"]["mapping"]["scans"].get<int>(), 10);
   EXPECT_GT(s["planner"]["map"]["nodes"].get<int>(), 1000);
   Json u = read_json(dir / "mapped_unknown/summary.json");

@@ -259,6 +259,33 @@ TEST(ViewerCli, PlotsOfAShippedRunHoldTheSeries) {
   EXPECT_TRUE(fs::exists(run + "/plots/speed.png"));
 }
 
+// A run with a map and a ground-truth free grid gets the top-down exploration map, drawn
+// from coverage_map.csv; a coverage_map.csv without its columns is an input error.
+TEST(ViewerCli, ExplorationMapOfAMappedRunHoldsTheColumns) {
+  TempDir tmp;
+  const std::string run = tmp / "mapped";
+  auto r = run_cavern("run '" + test::source_path("scenarios/wall_dash.json") + "' --out '" +
+                      run + "' --quiet --set /duration_s=1.2" +
+                      " --set /planner/plugin=constant_velocity_mapped");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_cavern("plot '" + run + "' --dump-data '" + (tmp / "data.json") + "'");
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  const json d = json::parse(read_text(tmp / "data.json"));
+  ASSERT_TRUE(d["figures"].contains("exploration"));
+  const auto& e = d["figures"]["exploration"];
+  EXPECT_TRUE(fs::exists(e["file"].get<std::string>()));
+  const std::string cm = run + "/coverage_map.csv";
+  for (const char* c : {"x", "y", "free", "known", "t_first"})
+    expect_series(e["series"][c], csv_column(cm, c), c);
+  const auto tf = csv_column(cm, "t_first");
+  EXPECT_GT(std::count_if(tf.begin(), tf.end(), [](double v) { return !std::isnan(v); }), 0);
+  write_text(cm, "x,y,free\n1,2,3\n");
+  r = run_cavern("plot '" + run + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("coverage_map.csv"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("t_first"), std::string::npos) << r.err;
+}
+
 TEST(ViewerCli, ComparisonPlotsOneFigurePerMetricWithEveryVariant) {
   TempDir tmp;
   json runs = json::array();

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "cavern/sdk.hpp"
+#include "core/coverage.hpp"
 #include "core/errors.hpp"
 #include "core/random.hpp"
 #include "core/sensing.hpp"
@@ -363,13 +364,10 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   double unknown_faces_sum = 0;  // sensors.obstacles.unknown: faces given to the filters
   long unknown_scans = 0;
 
-  // Coverage: share of ground-truth free voxels whose map cell is known. Known cells never
-  // become unknown again, so each evaluation only asks about the voxels not yet known.
+  // Coverage: share of ground-truth free voxels whose map cell is known (coverage.hpp).
   const std::vector<double>& free_c = sensing->free_centres();
   const bool has_coverage = pvt->known != nullptr && !free_c.empty();
-  std::vector<double> unknown_pts = has_coverage ? free_c : std::vector<double>();
-  std::vector<uint8_t> known_flags;
-  const size_t free_total = free_c.size() / 3;
+  CoverageTracker cover(has_coverage ? free_c : std::vector<double>());
   double coverage = has_coverage ? 0.0 : kNaN, explored_t = kNaN;
   const long coverage_every = std::max(1L, std::lround(1.0 / dt));  // once per simulated second
   // The planner's map: 1 per point whose cell it knows (known()), or the cell's CAVERN_CELL_*
@@ -388,18 +386,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
     return map_query(use_cell_state, p, count, out);
   };
   auto update_coverage = [&](double now) {
-    const size_t n_unknown = unknown_pts.size() / 3;
-    if (n_unknown == 0) return;
-    known_flags.assign(n_unknown, 0);
-    if (!map_known(unknown_pts.data(), n_unknown, known_flags.data())) return;
-    size_t w = 0;
-    for (size_t i = 0; i < n_unknown; ++i)
-      if (!known_flags[i]) {
-        for (int a = 0; a < 3; ++a) unknown_pts[3 * w + a] = unknown_pts[3 * i + a];
-        ++w;
-      }
-    unknown_pts.resize(3 * w);
-    coverage = 1.0 - static_cast<double>(w) / static_cast<double>(free_total);
+    if (!cover.update(now, map_known)) return;
+    coverage = cover.coverage();
     if (std::isnan(explored_t) && sc.stop.on_explored >= 0 && coverage >= sc.stop.on_explored)
       explored_t = now;
   };
@@ -697,6 +685,11 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   // ---------------- outputs
   const double io0 = process_cpu_s();
   if (pvt->save_map) pvt->save_map(planner.self(), (work_dir / "map.bt").string().c_str());
+  if (has_coverage) {
+    Csv map_csv(work_dir / "coverage_map.csv");
+    cover.write_map(map_csv.stream());
+    map_csv.close();
+  }
   ts.close();
   timing.close();
   {
