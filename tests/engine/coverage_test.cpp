@@ -15,11 +15,11 @@ namespace {
 // Two columns at (0.25, 0.25) and (0.75, 0.25) with 3 and 2 voxels, and one at (0.25, 0.75)
 // with 1; listed out of column order on purpose.
 std::vector<double> voxels() {
-  return {0.75, 0.25, 0.25,  // column B
-          0.25, 0.25, 0.25,  // column A
-          0.25, 0.75, 0.25,  // column C
-          0.25, 0.25, 0.75,  // A
-          0.75, 0.25, 0.75,  // B
+  return {0.75, 0.25, 0.25,   // column B
+          0.25, 0.25, 0.25,   // column A
+          0.25, 0.75, 0.25,   // column C
+          0.25, 0.25, 0.75,   // A
+          0.75, 0.25, 0.75,   // B
           0.25, 0.25, 1.25};  // A
 }
 

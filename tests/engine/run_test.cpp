@@ -427,7 +427,8 @@ TEST(Run, ConstantVelocityMappedFliesTheSameCommandAndMapsTheWall) {
   EXPECT_LT(complete, cm["x"].size());
   EXPECT_NEAR(known / free, s["coverage"].get<double>(), 1e-12);
   run("mapped_1", mapped + " --threads 1");  // byte for byte whatever the thread count
-  EXPECT_EQ(read_text(dir / "mapped/coverage_map.csv"), read_text(dir / "mapped_1/coverage_map.csv"));
+  EXPECT_EQ(read_text(dir / "mapped/coverage_map.csv"),
+            read_text(dir / "mapped_1/coverage_map.csv"));
   EXPECT_GE(s["planner"]["mapping"]["scans"].get<int>(), 10);
   EXPECT_GT(s["planner"]["map"]["nodes"].get<int>(), 1000);
   Json u = read_json(dir / "mapped_unknown/summary.json");

@@ -264,8 +264,8 @@ TEST(ViewerCli, PlotsOfAShippedRunHoldTheSeries) {
 TEST(ViewerCli, ExplorationMapOfAMappedRunHoldsTheColumns) {
   TempDir tmp;
   const std::string run = tmp / "mapped";
-  auto r = run_cavern("run '" + test::source_path("scenarios/wall_dash.json") + "' --out '" +
-                      run + "' --quiet --set /duration_s=1.2" +
+  auto r = run_cavern("run '" + test::source_path("scenarios/wall_dash.json") + "' --out '" + run +
+                      "' --quiet --set /duration_s=1.2" +
                       " --set /planner/plugin=constant_velocity_mapped");
   ASSERT_EQ(r.code, 0) << r.err;
   r = run_cavern("plot '" + run + "' --dump-data '" + (tmp / "data.json") + "'");

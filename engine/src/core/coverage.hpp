@@ -43,7 +43,7 @@ class CoverageTracker {
   void write_map(std::ostream& out) const;
 
  private:
-  std::vector<double> free_;          // every centre, 3 per voxel
+  std::vector<double> free_;           // every centre, 3 per voxel
   std::vector<double> pending_;        // centres of the voxels not known yet
   std::vector<uint32_t> pending_idx_;  // their indices into free_
   std::vector<double> t_known_;        // per voxel: when it became known, NaN before
