@@ -539,6 +539,71 @@ TEST(ClosedLoop, GainRankingPrefersTheOpenEndToAPocket) {
   EXPECT_GT(first_target_x(1), 5.0) << "the gain did not take the open end";
 }
 
+// defer_cluster_size on a hand-built map: a corridor 50 m x 2 m x 2 m along x whose -x end
+// opens on unknown space through a window of 4 x 4 cells (a cluster of 16 frontier cells) and
+// whose +x end, when open, on its whole cross-section (clusters of 52, 25 and 23 cells within
+// cluster_radius_m). From x0 the small end is nearer.
+struct DeferChoice {
+  double target_x;
+  size_t deferring, taken;
+};
+DeferChoice deferred_choice(int defer_size, double defer_beyond_m, double x0, bool far_end_open,
+                            bool by_path = false) {
+  ExplorerParams p;
+  p.rank_by_path = by_path;
+  p.defer_cluster_size = defer_size;
+  p.defer_beyond_m = defer_beyond_m;
+  Explorer ex(p);
+  OctoMapper& m = ex.map();
+  for (int x = -1; x <= 250; ++x)
+    for (int y = -1; y <= 10; ++y)
+      for (int z = -1; z <= 10; ++z) {
+        const bool in = y >= 0 && y < 10 && z >= 0 && z < 10;
+        if (!in)
+          m.set_cell({x, y, z}, CellState::Occupied);  // walls, floor, ceiling
+        else if (x >= 0 && x < 250)
+          m.set_cell({x, y, z}, CellState::Free);
+        else if (x == -1 && !(y >= 3 && y <= 6 && z >= 3 && z <= 6))
+          m.set_cell({x, y, z}, CellState::Occupied);  // the -x end, but for the window
+        else if (x == 250 && !far_end_open)
+          m.set_cell({x, y, z}, CellState::Occupied);
+      }
+  const cavern_scan empty{};
+  ex.step(0, {x0, 1.0, 1.0}, 0, &empty);
+  const auto j = nlohmann::json::parse(ex.diagnostics_json());
+  EXPECT_EQ(ex.replans(), 1u);
+  return {j["target"][0].get<double>(), j["planning"]["deferring_replans"].get<size_t>(),
+          j["planning"]["deferred_taken"].get<size_t>()};
+}
+
+TEST(ClosedLoop, SmallFarClustersAreDeferredUntilNothingElseIsLeft) {
+  // Size and distance take the small end from 15 m; deferred, the far end is taken.
+  const DeferChoice off = deferred_choice(0, 10, 15.0, true);
+  EXPECT_LT(off.target_x, 1.0);
+  EXPECT_EQ(off.deferring, 0u);
+  const DeferChoice on = deferred_choice(20, 10, 15.0, true);
+  EXPECT_GT(on.target_x, 45.0);
+  EXPECT_EQ(on.deferring, 1u);
+  EXPECT_EQ(on.taken, 0u);
+  // Within defer_beyond_m the small end is not deferred.
+  const DeferChoice near = deferred_choice(20, 10, 8.0, true);
+  EXPECT_LT(near.target_x, 1.0);
+  EXPECT_EQ(near.deferring, 0u);
+  // A cluster as large as the window's is not small.
+  EXPECT_LT(deferred_choice(10, 10, 15.0, true).target_x, 1.0);
+  // With the far end closed the small end is all there is: deferred, and taken.
+  const DeferChoice only = deferred_choice(20, 10, 15.0, false);
+  EXPECT_LT(only.target_x, 1.0);
+  EXPECT_EQ(only.deferring, 0u);
+  EXPECT_EQ(only.taken, 1u);
+  // The same with target_distance "path": the search leaves the deferred out while it can.
+  EXPECT_LT(deferred_choice(0, 10, 15.0, true, true).target_x, 1.0);
+  EXPECT_GT(deferred_choice(20, 10, 15.0, true, true).target_x, 45.0);
+  const DeferChoice only_path = deferred_choice(20, 10, 15.0, false, true);
+  EXPECT_LT(only_path.target_x, 1.0);
+  EXPECT_EQ(only_path.taken, 1u);
+}
+
 // Information-gain ranking (gain_weight 1) explores the worlds to the end, alone and with the
 // paper-cave runs' planner settings (README, session 28). Clearance is not checked: alone, the
 // gain's different order of targets in the L brought a replan near the inner corner that cut

@@ -201,13 +201,26 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     }
     std::sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(n));
   }
+  // defer_cluster_size: small clusters far away behind the rest, in their order; `first` are
+  // the others
+  size_t first = ranked.size();
+  if (p_.defer_cluster_size > 0) {
+    const auto it = std::stable_partition(ranked.begin(), ranked.end(), [&](const auto& r) {
+      const Cluster& c = cl[r.second];
+      return !(c.size < static_cast<size_t>(p_.defer_cluster_size) &&
+               dist(map_->center(c.target), pos) > p_.defer_beyond_m);
+    });
+    first = static_cast<size_t>(it - ranked.begin());
+    if (first > 0 && first < ranked.size()) ++deferring_replans_;
+  }
+  const size_t searched = first > 0 ? first : ranked.size();  // the "path" search's pool
   // With rank_by_path, a search that ran out of expansions before reaching any of the
   // candidates falls back to A* towards them in rank order (directed, it reaches farther).
   bool directed = !p_.rank_by_path && !ok;
   if (p_.rank_by_path && !ranked.empty() && !ok) {
     std::vector<Vec3> goals;
     std::vector<double> prizes;
-    for (size_t j = 0; j < ranked.size() && j < static_cast<size_t>(p_.path_candidates); ++j) {
+    for (size_t j = 0; j < searched && j < static_cast<size_t>(p_.path_candidates); ++j) {
       goals.push_back(map_->center(cl[ranked[j].second].target));
       prizes.push_back(prize[ranked[j].second]);
     }
@@ -217,6 +230,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     const bool any_feasible = std::count(b.infeasible.begin(), b.infeasible.end(), false) > 0;
     if (b.best >= 0) {
       take(b.path, cl[ranked[b.best].second]);
+      if (static_cast<size_t>(b.best) >= first) ++deferred_taken_;
     } else if (any_feasible && b.complete && b.path.expansions < 30) {
       trapped = true;  // as below: boxed in, the targets say nothing
     }
@@ -235,8 +249,9 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
         ++failed;
       }
   }
-  for (const auto& [neg, i] : ranked) {
+  for (size_t k = 0; k < ranked.size(); ++k) {
     if (!directed) break;
+    const size_t i = ranked[k].second;
     const Vec3 goal = map_->center(cl[i].target);
     if (p_.rank_by_path && blacklisted(goal)) continue;  // given up by the search above
     if (tries++ >= p_.max_targets_per_replan) break;
@@ -254,6 +269,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
       continue;
     }
     take(r, cl[i]);
+    if (k >= first) ++deferred_taken_;
     break;
   }
   last_clusters_.clear();
@@ -496,7 +512,9 @@ std::string Explorer::diagnostics_json() const {
            {"max_ms_per_replan", 1e3 * plan_cpu_max_s_},
            {"astar_calls", astar_calls_},
            {"astar_expansions", astar_expansions_},
-           {"gain_evals", gain_evals_}}}};
+           {"gain_evals", gain_evals_},
+           {"deferring_replans", deferring_replans_},
+           {"deferred_taken", deferred_taken_}}}};
   json why = json::object();
   for (int k = 0; k < kGiveUpReasons; ++k) why[kGiveUpNames[k]] = blacklist_why_[k];
   j["blacklist_reasons"] = std::move(why);

@@ -73,6 +73,14 @@ struct ExplorerParams {
   double gain_weight = 0;
   double gain_range_m = 5.0;
   int gain_candidates = 24;
+  // Deferral (session 29; defer_cluster_size 0 = off): a cluster of fewer than
+  // defer_cluster_size frontier cells whose target is more than defer_beyond_m away (straight
+  // line) is ranked behind every other cluster, and left out of the target_distance "path"
+  // search while any other is in it: it is taken only once nothing else is left. In the paper
+  // cave such flights (30-60 cells, 20-110 m away) took a third of a run and found almost
+  // nothing: small frontiers at walls that the scans close from afar (README).
+  int defer_cluster_size = 0;
+  double defer_beyond_m = 20.0;
   int max_targets_per_replan = 6;
   int max_expansions = 200000;
   double waypoint_spacing_m = 1.0;
@@ -244,6 +252,9 @@ class Explorer {
   double frontier_cpu_s_ = 0;
   size_t astar_calls_ = 0, astar_expansions_ = 0;
   size_t gain_evals_ = 0;  // view_gain calls (gain_weight)
+  // defer_cluster_size: replans that put some cluster behind the others, and targets taken
+  // from the deferred ones (nothing else left)
+  size_t deferring_replans_ = 0, deferred_taken_ = 0;
   // why targets were given up: no traversable cell near it, A* found none, A* ran out of
   // expansions, reached and still a frontier, no progress towards it for stall_s, the
   // vehicle held in place for stuck_s on the way to it, resolved there resolved_returns times

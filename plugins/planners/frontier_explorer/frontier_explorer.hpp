@@ -75,6 +75,11 @@
 //                                first occupied cell within gain_range_m (explorer.hpp)
 //   gain_range_m          [m]    > 0, default 5
 //   gain_candidates              integer >= 1, default 24
+//   defer_cluster_size           integer >= 0, default 0 (off): clusters of fewer cells whose
+//                                target is farther than defer_beyond_m (straight line) are
+//                                ranked behind all others and taken only once no other is
+//                                left (explorer.hpp)
+//   defer_beyond_m        [m]    >= 0, default 20
 //   max_targets_per_replan       integer >= 1, default 6: A* attempts per replan
 //   max_expansions               integer >= 1000, default 200000: per A* call
 //   waypoint_spacing_m    [m]    > 0, default 1
@@ -188,6 +193,8 @@ class FrontierExplorer {
     double gain_weight = 0;
     double gain_range_m = 5.0;
     int gain_candidates = 24;
+    int defer_cluster_size = 0;
+    double defer_beyond_m = 20.0;
     int max_targets_per_replan = 6;
     int max_expansions = 200000;
     double waypoint_spacing_m = 1.0;

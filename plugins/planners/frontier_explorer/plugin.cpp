@@ -68,6 +68,12 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
         integer("gain_candidates", &P::gain_candidates, "",
                 "best-ranked clusters whose information gain is computed per replan",
                 Range{1, 1000, false, false}),
+        integer("defer_cluster_size", &P::defer_cluster_size, "",
+                "clusters smaller than this and farther than defer_beyond_m are taken only once "
+                "no other is left (0 = off)",
+                Range{0, 1e9, false, false}),
+        number("defer_beyond_m", &P::defer_beyond_m, "m",
+               "straight-line distance beyond which defer_cluster_size applies", non_negative()),
         integer("max_targets_per_replan", &P::max_targets_per_replan, "", "A* attempts per replan",
                 Range{1, 1000, false, false}),
         integer("max_expansions", &P::max_expansions, "", "A* node expansions per call",
@@ -167,6 +173,8 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.gain_weight = p.gain_weight;
   e.gain_range_m = p.gain_range_m;
   e.gain_candidates = p.gain_candidates;
+  e.defer_cluster_size = p.defer_cluster_size;
+  e.defer_beyond_m = p.defer_beyond_m;
   e.max_targets_per_replan = p.max_targets_per_replan;
   e.max_expansions = p.max_expansions;
   e.waypoint_spacing_m = p.waypoint_spacing_m;
