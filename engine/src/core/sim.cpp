@@ -368,7 +368,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   const std::vector<double>& free_c = sensing->free_centres();
   const bool has_coverage = pvt->known != nullptr && !free_c.empty();
   CoverageTracker cover(has_coverage ? free_c : std::vector<double>());
-  double coverage = has_coverage ? 0.0 : kNaN, explored_t = kNaN;
+  double explored_t = kNaN;
   const long coverage_every = std::max(1L, std::lround(1.0 / dt));  // once per simulated second
   // The planner's map: 1 per point whose cell it knows (known()), or the cell's CAVERN_CELL_*
   // state (cell_state(), for the occupied faces); false (a fault) when the call fails.
@@ -387,8 +387,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   };
   auto update_coverage = [&](double now) {
     if (!cover.update(now, map_known)) return;
-    coverage = cover.coverage();
-    if (std::isnan(explored_t) && sc.stop.on_explored >= 0 && coverage >= sc.stop.on_explored)
+    if (std::isnan(explored_t) && sc.stop.on_explored >= 0 &&
+        cover.coverage() >= sc.stop.on_explored)
       explored_t = now;
   };
   // Outside the cave: no ground-truth free voxel centre (0.5 m grid, 0.25 m clearance) within
@@ -620,7 +620,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
          << v_cmd[2] << v_cmd[3] << norm3(v_cmd) << d[0] << d[1] << d[2] << h_T << lambda;
       ts.integer(backup_active) << cloud_dist << sensing->clearance_now();
       ts.integer(ms.collided ? 1 : 0);
-      ts << coverage;
+      ts << cover.coverage();
       if (sc.output.log_state)
         for (size_t i = 0; i < n; ++i) ts << x[i];
       ts.end();
@@ -728,7 +728,7 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
   if (s["intervention_mean"].is_number_float() &&
       !std::isfinite(s["intervention_mean"].get<double>()))
     s["intervention_mean"] = nullptr;
-  s["coverage"] = num_or_null(coverage);
+  s["coverage"] = num_or_null(cover.coverage());
   s["outside_cave_s"] = free_index.empty() ? Json() : Json(outside_s);
   s["first_outside_cave_t"] = num_or_null(first_outside_t);
   s["explored_time_s"] = num_or_null(explored_t);
