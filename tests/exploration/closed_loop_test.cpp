@@ -402,6 +402,9 @@ struct LogStats {
   int max_resolved_at_spot = 0;  // the most "resolved" events within 1 m of the first one
   int returned = 0;              // targets given up as resolved there resolved_returns times
   double t_done = -1, coverage = 0;
+  size_t logged_expansions = 0;  // the replan rows' A* expansions summed
+  size_t astar_expansions = 0;   // planning.astar_expansions
+  int bad_cost_rows = 0;  // replan rows with cluster_ms > cpu_ms or cpu_ms <= 0; others not 0
 };
 
 LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) {
@@ -414,6 +417,13 @@ LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) 
   for (const auto& row : o.diagnostics["replan_log"]) {
     const std::string what = row[1].get<std::string>();
     const Vec3 at{row[2].get<double>(), row[3].get<double>(), row[4].get<double>()};
+    const double cpu_ms = row[6].get<double>(), cluster_ms = row[7].get<double>();
+    const size_t expansions = row[8].get<size_t>();
+    const bool replan_row = what != "resolved" && what.rfind("give_up:", 0) != 0;
+    if (replan_row ? (cpu_ms <= 0 || cluster_ms < 0 || cluster_ms > cpu_ms)
+                   : (cpu_ms != 0 || cluster_ms != 0 || expansions != 0))
+      ++s.bad_cost_rows;
+    if (replan_row) s.logged_expansions += expansions;
     if (what == "resolved") {
       ++s.resolved;
       resolved = true;
@@ -442,6 +452,7 @@ LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) 
   s.coverage = o.coverage;
   s.kept = o.diagnostics["kept_targets"].get<int>();
   s.resolved_flight_s = o.diagnostics["resolved_flight_s"].get<double>();
+  s.astar_expansions = o.diagnostics["planning"]["astar_expansions"].get<size_t>();
   std::printf(
       "resolved %d (at most %d at one spot), after_resolved replans %d, switched %d, kept %d, "
       "flown to resolved targets %.1f s, returned %d\n",
@@ -463,6 +474,12 @@ TEST(ClosedLoop, ResolvedTargetsAreReplannedFromSoon) {
   EXPECT_GE(on.after_resolved, 1);
   EXPECT_LE(on.resolved_flight_s, on.resolved * (p.resolved_replan_s + 0.05));
   EXPECT_LT(on.resolved_flight_s, off.resolved_flight_s);
+  // each replan row's cost: its A* expansions add up to the run's, its CPU holds its clustering
+  for (const LogStats* s : {&off, &on}) {
+    EXPECT_EQ(s->bad_cost_rows, 0);
+    EXPECT_GT(s->logged_expansions, 0u);
+    EXPECT_EQ(s->logged_expansions, s->astar_expansions);
+  }
 }
 
 // With keep_target a stale or blocked replan goes on to the cluster of the target it had while

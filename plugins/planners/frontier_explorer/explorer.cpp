@@ -116,6 +116,8 @@ size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m) {
 
 bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   const double c0 = thread_cpu_s();
+  const size_t e0 = astar_expansions_;
+  double cluster_s = 0;
   ++replans_;
   last_attempt_t_ = t;
   // Clusters depend on the frontier set only, which changes with a scan: replans between two
@@ -124,6 +126,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     clusters_ = frontiers_.clusters(*map_, ClusterParams{p_.cluster_radius_m, p_.min_cluster_size},
                                     dead_.empty() ? nullptr : &dead_);
     clusters_stale_ = false;
+    cluster_s = thread_cpu_s() - c0;
   }
   AStarParams ap;
   ap.clearance_m = p_.collision_radius_m + p_.clearance_margin_m;
@@ -295,10 +298,10 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
         done_ = true;
     }
   }
-  if (p_.replan_log)
-    log_.push_back(
-        {t, ok ? (kept ? ":kept" : "") : ":none", ok ? target_ : pos, ok ? target_size_ : 0});
   const double dt = thread_cpu_s() - c0;
+  if (p_.replan_log)
+    log_.push_back({t, ok ? (kept ? ":kept" : "") : ":none", ok ? target_ : pos,
+                    ok ? target_size_ : 0, 1e3 * dt, 1e3 * cluster_s, astar_expansions_ - e0});
   plan_cpu_s_ += dt;
   plan_cpu_max_s_ = std::max(plan_cpu_max_s_, dt);
   return ok;
@@ -520,7 +523,9 @@ std::string Explorer::diagnostics_json() const {
   j["blacklist_reasons"] = std::move(why);
   if (p_.replan_log) {
     json log = json::array();
-    for (const LogEntry& l : log_) log.push_back({l.t, l.what, l.at[0], l.at[1], l.at[2], l.n});
+    for (const LogEntry& l : log_)
+      log.push_back(
+          {l.t, l.what, l.at[0], l.at[1], l.at[2], l.n, l.cpu_ms, l.cluster_ms, l.expansions});
     j["replan_log"] = std::move(log);
   }
   tally_.diagnostics(*map_, j);

@@ -226,6 +226,9 @@ class Explorer {
     std::string what;
     Vec3 at;
     size_t n;
+    // replan rows: the replan's CPU, the part spent clustering frontiers, its A* expansions
+    double cpu_ms = 0, cluster_ms = 0;
+    size_t expansions = 0;
   };
   std::vector<LogEntry> log_;
   double now_ = 0;  // the time of the step being run (for the log)

@@ -141,11 +141,14 @@
 //    "after_resolved"}, "kept_targets" (keep_target), "resolved_flight_s" (time spent with a
 //    path to a target that was no longer a frontier),
 //    "dead_frontier_cells" (unresolved_gives_up "cluster"),
-//    "replan_log" (replan_log): [[t, what, x, y, z, n]...], what = the replan's reason with
+//    "replan_log" (replan_log): [[t, what, x, y, z, n, cpu_ms, cluster_ms, expansions]...],
+//      what = the replan's reason with
 //      the target taken (n: its cluster's size; "<reason>:kept" when keep_target kept the
 //      target's cluster; "<reason>:none" when no target was taken,
 //      at the vehicle's position), "give_up:<why>" with the target given up, or "resolved"
-//      at the first scan after which the target being flown to is no longer a frontier,
+//      at the first scan after which the target being flown to is no longer a frontier;
+//      cpu_ms, cluster_ms (the part spent clustering frontiers) and expansions (A* node
+//      expansions) are the replan's, 0 on the other rows,
 //    "map": {"resolution_m","nodes","memory_bytes"},
 //    "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","frontier_cpu_s",
 //                "ms_per_scan","max_ms_per_scan"},      <- cpu_s is the engine's cpu_s.mapping
