@@ -2,9 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <filesystem>
+#include <thread>
+#include <vector>
 
 #include "core/errors.hpp"
+#include "test_util.hpp"
 
 namespace cavern {
 namespace {
@@ -78,6 +83,39 @@ TEST(ParseJson, ReportsLineAndColumn) {
     EXPECT_EQ(std::string(e.what()).rfind("x.json: line 3, column 8: not valid JSON", 0), 0u)
         << e.what();
   }
+}
+
+// Concurrent writers of one path (the threads here, runs sharing a cave cache in use) each
+// write a temporary file of their own: no write fails, the file left is one writer's whole
+// text, and no temporary file is left behind. With one temporary name for all, renames fail
+// and texts mix.
+TEST(WriteFileAtomic, ConcurrentWritersOfOnePathEachLandWhole) {
+  test::TempDir tmp;
+  const std::string path = tmp / "f.txt";
+  constexpr int kThreads = 8, kWrites = 40;
+  std::atomic<int> failures{0};
+  std::vector<std::thread> writers;
+  for (int i = 0; i < kThreads; ++i)
+    writers.emplace_back([&, i] {
+      const std::string text(size_t(20000 + 1000 * i), char('a' + i));
+      for (int k = 0; k < kWrites; ++k) try {
+          write_file_atomic(path, text);
+        } catch (const std::exception&) {
+          ++failures;
+        }
+    });
+  for (auto& w : writers) w.join();
+  EXPECT_EQ(failures.load(), 0);
+  const std::string got = test::read_text(path);
+  ASSERT_FALSE(got.empty());
+  EXPECT_EQ(got, std::string(got.size(), got[0]));
+  EXPECT_EQ(got.size(), size_t(20000 + 1000 * (got[0] - 'a')));
+  size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(tmp.path())) {
+    ++files;
+    EXPECT_EQ(e.path().filename(), "f.txt");
+  }
+  EXPECT_EQ(files, 1u);
 }
 
 }  // namespace
