@@ -15,6 +15,7 @@
 #include "cavegen/layout.hpp"
 #include "cavegen/vdb.hpp"
 #include "core/errors.hpp"
+#include "core/json_io.hpp"
 
 namespace cavern::cavegen {
 namespace {
@@ -22,21 +23,6 @@ namespace {
 constexpr double kFreeClearance = 0.25;    // vehicle collision radius
 constexpr double kMarginClearance = 0.45;  // radius + the 0.2 m hard margin
 constexpr const char* kVersion = "cavegen-1";
-
-void write_file_atomic(const std::string& path, const std::string& bytes) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw InputError(located(path, "", "cannot open for writing"));
-    f.write(bytes.data(), std::streamsize(bytes.size()));
-    f.flush();
-    if (!f) throw RuntimeError(located(path, "", "write failed"));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw RuntimeError(located(path, "", "cannot rename the temporary file into place"));
-  }
-}
 
 template <class T>
 void put(std::string& s, T v) {
@@ -193,7 +179,7 @@ Result generate(const std::string& preset, uint64_t seed, const std::string& out
   detail::Layout L = detail::make_layout(preset, seed);  // throws on an unknown preset
   {
     // Fail early on an unwritable destination.
-    const std::string probe = out_ply + ".tmp";
+    const std::string probe = unique_temp_path(out_ply);
     std::ofstream f(probe, std::ios::binary | std::ios::trunc);
     if (!f) throw InputError(located(out_ply, "", "cannot open for writing"));
     f.close();

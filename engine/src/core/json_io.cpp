@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -181,11 +182,15 @@ void merge_patch(Json& target, const Json& patch) {
   }
 }
 
+std::string unique_temp_path(const std::string& path) {
+  static std::atomic<unsigned long> next{0};
+  return path + ".tmp" + std::to_string(::getpid()) + "-" + std::to_string(next++);
+}
+
 void write_file_atomic(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   fs::path p(path);
-  fs::path tmp = p;
-  tmp += ".tmp" + std::to_string(::getpid());
+  const fs::path tmp = unique_temp_path(path);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw RuntimeError(located(tmp.string(), "", "cannot write file"));

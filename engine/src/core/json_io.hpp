@@ -27,8 +27,13 @@ void set_pointer(Json& doc, const std::string& assignment, const std::string& fi
 void merge_patch(Json& target, const Json& patch);
 
 // Writes text to path through a temporary file in the same folder and a rename, so readers
-// see either the old file or the complete new one. Throws cavern::RuntimeError.
+// see either the old file or the complete new one. Concurrent writers of one path (processes
+// or threads) each write their own temporary file; the last rename wins. Throws
+// cavern::RuntimeError.
 void write_file_atomic(const std::string& path, const std::string& text);
+
+// A temporary name beside path no other writer uses: path + ".tmp<pid>-<n>".
+std::string unique_temp_path(const std::string& path);
 
 // Shortest text that reads back as the same double (used for deterministic CSV output).
 std::string format_double(double v);
