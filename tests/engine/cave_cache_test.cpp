@@ -56,7 +56,8 @@ TEST(CaveCache, RunsStartedTogetherOnAnUncachedCaveGenerateItOnce) {
   test::TempDir alone;
   cavegen::generate("box_room", 3, alone / "c.ply");
   EXPECT_EQ(test::read_text(got[0].ply), test::read_text(alone / "c.ply"));
-  EXPECT_EQ(test::read_text(got[0].free), test::read_text(cavegen::sidecar_path(alone / "c.ply", ".free")));
+  EXPECT_EQ(test::read_text(got[0].free),
+            test::read_text(cavegen::sidecar_path(alone / "c.ply", ".free")));
 }
 
 }  // namespace
