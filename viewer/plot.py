@@ -15,6 +15,16 @@ Run folder (has timeseries.csv; columns are read by header name, unknown columns
                 the ground-truth free grid): each column coloured by when its first free voxel
                 became known, red where none ever did, with the flight path (x, y), the start
                 and each contact (collided turning 1); when present
+  targets.png   where the flight time went, from summary.json's planner.replan_log (a
+                frontier_explorer run with replan_log on): each target flown to, from the
+                replan that took it until the next took another one (a target within 3 m of
+                the last one, e.g. a kept cluster's, is the same flight), bucketed by its
+                cluster's size (<30, 30-59, 60-99, 100-199, 200+ cells) and its straight-line
+                distance from the vehicle when taken (near: <= 20 m, far: > 20 m): the time
+                spent and the coverage gained meanwhile; time with no target (after a replan
+                that took none) is its own bar
+  replans.png   each replan's CPU and the part of it spent clustering frontiers, over time
+                (replan_log rows with their cost columns)
 
 Comparison folder (has comparison.json, written by `cavern compare`):
   {"runs": [{"scenario": str, "variant": str|null, "seed": int, "summary": {...}|absent,
@@ -231,7 +241,121 @@ def plot_run(d, out, fmt, plt):
         if cm["x"]:
             save(exploration_map(cm, ts, name, plt), "exploration",
                  {k: cm[k] for k in need})
+    # 7, 8. the planner's replan log: where the time went, and what each replan cost
+    log = summary.get("planner", {}).get("replan_log") if isinstance(
+        summary.get("planner"), dict) else None
+    if log:
+        sp = os.path.join(d, "summary.json")
+        if not isinstance(log, list) or not all(
+                isinstance(r, list) and len(r) >= 6 and isinstance(r[1], str) for r in log):
+            raise InputError(f"{sp}: /planner/replan_log: expected rows [t, what, x, y, z, n, "
+                             f"...]")
+        fig, series = targets_figure(log, ts, name, plt)
+        save(fig, "targets", series)
+        rows = [r for r in log if len(r) >= 9 and not r[1].startswith(("give_up:", "resolved"))]
+        if rows:
+            rt = [float(r[0]) for r in rows]
+            cpu = [float(r[6]) for r in rows]
+            clu = [float(r[7]) for r in rows]
+            fig, ax = plt.subplots(figsize=(8, 3.2))
+            ax.semilogy(rt, cpu, ".", ms=3, color="tab:blue", label="replan CPU")
+            # replans between two scans reuse the clusters (0 ms), not drawn
+            ax.semilogy([x for x, c in zip(rt, clu) if c > 0], [c for c in clu if c > 0], ".",
+                        ms=2, color="tab:orange", label="of it, clustering frontiers")
+            ax.set_xlabel("time (s)")
+            ax.set_ylabel("CPU (ms)")
+            ax.set_title(f"{name}: CPU per replan ({len(rows)} replans, "
+                         f"{sum(cpu) / 1e3:.1f} s in all, max {max(cpu):.0f} ms)")
+            ax.legend(loc="upper right", fontsize=8)
+            save(fig, "replans", {"t": rt, "cpu_ms": cpu, "cluster_ms": clu})
     return figs
+
+
+SIZE_EDGES = (30, 60, 100, 200)  # cluster-size buckets: <30, 30-59, 60-99, 100-199, 200+
+FAR_M = 20.0                     # frontier_explorer's defer_beyond_m default
+SAME_TARGET_M = 3.0
+
+
+def target_flights(log, ts):
+    """The flights of a replan log: (size bucket or None for no target, far, seconds,
+    coverage gained), one per target flown to, in order."""
+    import bisect
+    t, cov = ts["t"], ts.get("coverage")
+    pos = [ts.get(c) for c in ("x", "y", "z")]
+
+    def row_at(tq):  # the last timeseries row at or before tq
+        return max(0, bisect.bisect_right(t, tq + 1e-9) - 1)
+
+    def cov_at(k):
+        return cov[k] if cov is not None else math.nan
+
+    flights, cur = [], None  # cur: [bucket, far, t0, row0, target]
+    for r in log:
+        what = r[1]
+        if what.startswith(("give_up:", "resolved")):
+            continue
+        tr, at = float(r[0]), [float(v) for v in r[2:5]]
+        none = what.endswith(":none")
+        if cur is not None and not none and cur[0] is not None and \
+                math.dist(at, cur[4]) <= SAME_TARGET_M:
+            cur[4] = at
+            continue
+        k = row_at(tr)
+        if cur is not None:
+            flights.append((cur[0], cur[1], tr - cur[2], cov_at(k) - cov_at(cur[3])))
+        if none:
+            cur = [None, False, tr, k, at]
+        else:
+            here = [p[k] for p in pos] if all(p is not None for p in pos) else at
+            size = int(r[5])
+            bucket = sum(size >= e for e in SIZE_EDGES)
+            cur = [bucket, math.dist(here, at) > FAR_M, tr, k, at]
+    if cur is not None:
+        k = len(t) - 1
+        flights.append((cur[0], cur[1], max(0.0, t[-1] - cur[2]), cov_at(k) - cov_at(cur[3])))
+    return flights
+
+
+def targets_figure(log, ts, name, plt):
+    flights = target_flights(log, ts)
+    nb = len(SIZE_EDGES) + 1
+    series = {"size_from": [0] + list(SIZE_EDGES)}
+    for side in ("near", "far"):
+        series[f"{side}_time_s"] = [0.0] * nb
+        series[f"{side}_coverage"] = [0.0] * nb
+        series[f"{side}_targets"] = [0] * nb
+    series["no_target_s"] = [0.0]
+    for b, far, dt, dc in flights:
+        if b is None:
+            series["no_target_s"][0] += dt
+            continue
+        side = "far" if far else "near"
+        series[f"{side}_time_s"][b] += dt
+        series[f"{side}_coverage"][b] += dc
+        series[f"{side}_targets"][b] += 1
+    labels = [f"{a}-{b - 1}" for a, b in zip([0] + list(SIZE_EDGES), SIZE_EDGES)]
+    labels[0] = f"<{SIZE_EDGES[0]}"
+    labels.append(f"{SIZE_EDGES[-1]}+")
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    xs = list(range(nb))
+    w = 0.38
+    for off, side, colour in ((-w / 2, "near", "tab:green"), (w / 2, "far", "tab:red")):
+        lab = f"{side} (<= {FAR_M:g} m)" if side == "near" else f"far (> {FAR_M:g} m)"
+        a1.bar([x + off for x in xs], series[f"{side}_time_s"], w, color=colour, label=lab)
+        a2.bar([x + off for x in xs], series[f"{side}_coverage"], w, color=colour, label=lab)
+        for x, n, v in zip(xs, series[f"{side}_targets"], series[f"{side}_time_s"]):
+            if n:
+                a1.annotate(str(n), (x + off, v), ha="center", va="bottom", fontsize=7)
+    a1.bar([nb], series["no_target_s"], w, color="0.5", label="no target")
+    a1.set_ylabel("time flown (s)")
+    a1.set_title(f"{name}: where the flight time went (numbers: targets taken)")
+    a1.legend(loc="upper right", fontsize=8)
+    a2.axhline(0, color="k", lw=0.6)
+    a2.set_ylabel("coverage gained")
+    a2.set_xticks(xs + [nb])
+    a2.set_xticklabels(labels + ["none"])
+    a2.set_xlabel("target's cluster size (cells)")
+    return fig, series
 
 
 def column_spacing(vals):

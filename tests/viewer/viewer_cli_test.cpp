@@ -286,6 +286,58 @@ TEST(ViewerCli, ExplorationMapOfAMappedRunHoldsTheColumns) {
   EXPECT_NE(r.err.find("t_first"), std::string::npos) << r.err;
 }
 
+// targets.png and replans.png from a hand-made replan log: the vehicle flies along x at
+// 5 m/s while coverage grows by 0.01 a second. Flights: a far cluster of 40 (taken at 0 s,
+// 30 m away; kept at 2 s within 3 m, so the same flight) for 4 s; a near cluster of 150
+// (taken at 4 s from x = 20, exactly 20 m away) for 3 s; no target for 2 s; a far cluster of 10
+// for the last second. Give-ups and resolved rows are not flights and have no cost.
+TEST(ViewerCli, TargetsAndReplansOfAReplanLog) {
+  TempDir tmp;
+  const std::string run = tmp / "run";
+  fs::create_directories(run);
+  std::string ts = "t,x,y,z,coverage\n";
+  for (int k = 0; k <= 10; ++k)
+    ts += std::to_string(k) + "," + std::to_string(5 * k) + ",0,1," + std::to_string(0.01 * k) +
+          "\n";
+  write_text(run + "/timeseries.csv", ts);
+  write_text(run + "/scenario.json", "{}");
+  const json log = json::parse(R"([
+      [0, "initial", 30, 0, 1, 40, 5, 2, 100],
+      [1, "give_up:no_path", 99, 99, 1, 0, 0, 0, 0],
+      [2, "stale:kept", 31, 0, 1, 42, 1, 0, 10],
+      [4, "near_end", 40, 0, 1, 150, 1, 0.5, 10],
+      [7, "near_end:none", 35, 0, 1, 0, 3, 1, 10],
+      [9, "retry", 100, 0, 1, 10, 2, 1, 10],
+      [9.5, "resolved", 100, 0, 1, 0, 0, 0, 0]])");
+  write_text(run + "/summary.json",
+             json{{"scenario", "hand"}, {"planner", {{"replan_log", log}}}}.dump());
+  auto r = run_cavern("plot '" + run + "' --dump-data '" + (tmp / "d.json") + "'");
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  const json d = json::parse(read_text(tmp / "d.json"));
+  ASSERT_TRUE(d["figures"].contains("targets"));
+  ASSERT_TRUE(d["figures"].contains("replans"));
+  EXPECT_TRUE(fs::exists(d["figures"]["targets"]["file"].get<std::string>()));
+  const json& s = d["figures"]["targets"]["series"];
+  expect_series(s["size_from"], {0, 30, 60, 100, 200}, "size_from");
+  expect_series(s["far_time_s"], {1, 4, 0, 0, 0}, "far_time_s");
+  expect_series(s["far_coverage"], {0.01, 0.04, 0, 0, 0}, "far_coverage");
+  expect_series(s["far_targets"], {1, 1, 0, 0, 0}, "far_targets");
+  expect_series(s["near_time_s"], {0, 0, 0, 3, 0}, "near_time_s");
+  expect_series(s["near_coverage"], {0, 0, 0, 0.03, 0}, "near_coverage");
+  expect_series(s["near_targets"], {0, 0, 0, 1, 0}, "near_targets");
+  expect_series(s["no_target_s"], {2}, "no_target_s");
+  const json& c = d["figures"]["replans"]["series"];
+  expect_series(c["t"], {0, 2, 4, 7, 9}, "replan t");
+  expect_series(c["cpu_ms"], {5, 1, 1, 3, 2}, "cpu_ms");
+  expect_series(c["cluster_ms"], {2, 0, 0.5, 1, 1}, "cluster_ms");
+  // a log that is not rows names the file and the pointer
+  write_text(run + "/summary.json", R"({"planner": {"replan_log": [3]}})");
+  r = run_cavern("plot '" + run + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("summary.json"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("/planner/replan_log"), std::string::npos) << r.err;
+}
+
 TEST(ViewerCli, ComparisonPlotsOneFigurePerMetricWithEveryVariant) {
   TempDir tmp;
   json runs = json::array();
