@@ -297,8 +297,8 @@ TEST(ViewerCli, TargetsAndReplansOfAReplanLog) {
   fs::create_directories(run);
   std::string ts = "t,x,y,z,coverage\n";
   for (int k = 0; k <= 10; ++k)
-    ts += std::to_string(k) + "," + std::to_string(5 * k) + ",0,1," + std::to_string(0.01 * k) +
-          "\n";
+    ts +=
+        std::to_string(k) + "," + std::to_string(5 * k) + ",0,1," + std::to_string(0.01 * k) + "\n";
   write_text(run + "/timeseries.csv", ts);
   write_text(run + "/scenario.json", "{}");
   const json log = json::parse(R"([
