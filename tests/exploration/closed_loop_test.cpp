@@ -593,6 +593,51 @@ DeferChoice deferred_choice(int defer_size, double defer_beyond_m, double x0, bo
           j["planning"]["deferred_taken"].get<size_t>()};
 }
 
+// The replans of a target_distance "path" exploration whose search budget is too small for
+// the frontiers it ranks first: the largest A* expansions of one replan and the give-ups.
+struct ExhaustedReplans {
+  size_t max_expansions = 0;  // the most A* expansions in one replan
+  int exhausted = 0;          // targets given up as exhausted
+  int taken = 0;              // replans that took a target
+  double coverage = 0;
+};
+
+ExhaustedReplans exhausted_replans(bool gives_up) {
+  ExplorerParams p;
+  p.replan_log = true;
+  p.rank_by_path = true;
+  p.max_expansions = 2000;
+  p.exhausted_gives_up = gives_up;
+  Explorer ex(p);
+  const Outcome o = fly(ex, test::square_ring(), {1.5, 1.5, 1.5}, 60);
+  ExhaustedReplans r;
+  for (const auto& row : o.diagnostics["replan_log"]) {
+    const std::string what = row[1].get<std::string>();
+    if (what == "give_up:exhausted") ++r.exhausted;
+    if (what == "resolved" || what.rfind("give_up:", 0) == 0) continue;
+    r.max_expansions = std::max(r.max_expansions, row[8].get<size_t>());
+    if (what.size() < 5 || what.substr(what.size() - 5) != ":none") ++r.taken;
+  }
+  r.coverage = o.coverage;
+  std::printf("%s: at most %zu expansions in a replan, %d exhausted, %d taken, coverage %.3f\n",
+              gives_up ? "give_up" : "directed", r.max_expansions, r.exhausted, r.taken,
+              r.coverage);
+  return r;
+}
+
+// exhausted_gives_up: a path search that runs out of expansions before reaching any candidate
+// gives them all up at once, so a replan costs one search. The directed fallback spends up to
+// max_targets_per_replan more (and in this small ring, where directed A* reaches what the
+// uniform search cannot, finds targets with them).
+TEST(ClosedLoop, ExhaustedPathSearchGivesUpItsCandidatesInOneSearch) {
+  const ExhaustedReplans directed = exhausted_replans(false);
+  const ExhaustedReplans gives_up = exhausted_replans(true);
+  EXPECT_GT(directed.max_expansions, 2u * 2001) << "the directed fallback never ran";
+  EXPECT_LE(gives_up.max_expansions, 2001u);
+  EXPECT_GT(gives_up.exhausted, 0);
+  EXPECT_GT(gives_up.taken, 0);
+}
+
 TEST(ClosedLoop, SmallFarClustersAreDeferredUntilNothingElseIsLeft) {
   // Size and distance take the small end from 15 m; deferred, the far end is taken.
   const DeferChoice off = deferred_choice(0, 10, 15.0, true);

@@ -238,8 +238,11 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
       trapped = true;  // as below: boxed in, the targets say nothing
     }
     directed = b.best < 0 && !b.complete && !trapped;
-    // goals given up: near no traversable cell, or unreachable (every reachable cell was
-    // searched)
+    // exhausted_gives_up: the search ran out of expansions before reaching any goal
+    const bool exhausted = directed && p_.exhausted_gives_up;
+    if (exhausted) directed = false;
+    // goals given up: near no traversable cell, unreachable (every reachable cell was
+    // searched), or beyond the expansions (exhausted_gives_up)
     if (!trapped)
       for (size_t j = 0; j < goals.size(); ++j) {
         const bool reached = b.cost[j] < std::numeric_limits<double>::infinity();
@@ -247,6 +250,8 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
           give_up(goals[j], kGoalInfeasible);
         else if (b.complete && !reached)
           give_up(goals[j], kNoPath);
+        else if (exhausted)
+          give_up(goals[j], kExhausted);
         else
           continue;
         ++failed;

@@ -81,6 +81,13 @@ struct ExplorerParams {
   // nothing: small frontiers at walls that the scans close from afar (README).
   int defer_cluster_size = 0;
   double defer_beyond_m = 20.0;
+  // With rank_by_path, a path search that runs out of max_expansions before reaching any of its
+  // candidates falls back to directed A* towards each in rank order (up to
+  // max_targets_per_replan, each given up when it fails). exhausted_gives_up (session 30, off
+  // by default) gives them all up at once instead, as "exhausted": every one is farther by
+  // path than the whole region searched. In the paper cave the directed searches never found
+  // a target (8 of 8 over two runs) and each such replan cost about 13 s of CPU (README).
+  bool exhausted_gives_up = false;
   int max_targets_per_replan = 6;
   int max_expansions = 200000;
   double waypoint_spacing_m = 1.0;

@@ -80,6 +80,11 @@
 //                                ranked behind all others and taken only once no other is
 //                                left (explorer.hpp)
 //   defer_beyond_m        [m]    >= 0, default 20
+//   exhausted_search             "directed" | "give_up", default "directed": target_distance
+//                                "path", when the search runs out of max_expansions before
+//                                reaching any candidate: directed A* towards each in rank
+//                                order (up to max_targets_per_replan), or give them all up
+//                                as exhausted at once (explorer.hpp)
 //   max_targets_per_replan       integer >= 1, default 6: A* attempts per replan
 //   max_expansions               integer >= 1000, default 200000: per A* call
 //   waypoint_spacing_m    [m]    > 0, default 1
@@ -198,6 +203,7 @@ class FrontierExplorer {
     int gain_candidates = 24;
     int defer_cluster_size = 0;
     double defer_beyond_m = 20.0;
+    std::string exhausted_search = "directed";
     int max_targets_per_replan = 6;
     int max_expansions = 200000;
     double waypoint_spacing_m = 1.0;

@@ -74,6 +74,11 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                 Range{0, 1e9, false, false}),
         number("defer_beyond_m", &P::defer_beyond_m, "m",
                "straight-line distance beyond which defer_cluster_size applies", non_negative()),
+        string("exhausted_search", &P::exhausted_search,
+               "target_distance path, when the search runs out of max_expansions before "
+               "reaching any candidate: directed (A* towards each in rank order, up to "
+               "max_targets_per_replan) or give_up (give them all up as exhausted)",
+               {"directed", "give_up"}),
         integer("max_targets_per_replan", &P::max_targets_per_replan, "", "A* attempts per replan",
                 Range{1, 1000, false, false}),
         integer("max_expansions", &P::max_expansions, "", "A* node expansions per call",
@@ -175,6 +180,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.gain_candidates = p.gain_candidates;
   e.defer_cluster_size = p.defer_cluster_size;
   e.defer_beyond_m = p.defer_beyond_m;
+  e.exhausted_gives_up = p.exhausted_search == "give_up";
   e.max_targets_per_replan = p.max_targets_per_replan;
   e.max_expansions = p.max_expansions;
   e.waypoint_spacing_m = p.waypoint_spacing_m;
