@@ -252,7 +252,7 @@ def plot_run(d, out, fmt, plt):
                              f"...]")
         fig, series = targets_figure(log, ts, name, plt)
         save(fig, "targets", series)
-        rows = [r for r in log if len(r) >= 9 and not r[1].startswith(("give_up:", "resolved"))]
+        rows = [r for r in log if len(r) >= 9 and is_replan_row(r)]
         if rows:
             rt = [float(r[0]) for r in rows]
             cpu = [float(r[6]) for r in rows]
@@ -276,6 +276,11 @@ FAR_M = 20.0                     # frontier_explorer's defer_beyond_m default
 SAME_TARGET_M = 3.0
 
 
+def is_replan_row(row):
+    """A replan_log row of a replan (not a target given up or resolved)."""
+    return not row[1].startswith(("give_up:", "resolved"))
+
+
 def target_flights(log, ts):
     """The flights of a replan log: (size bucket or None for no target, far, seconds,
     coverage gained), one per target flown to, in order."""
@@ -291,9 +296,9 @@ def target_flights(log, ts):
 
     flights, cur = [], None  # cur: [bucket, far, t0, row0, target]
     for r in log:
-        what = r[1]
-        if what.startswith(("give_up:", "resolved")):
+        if not is_replan_row(r):
             continue
+        what = r[1]
         tr, at = float(r[0]), [float(v) for v in r[2:5]]
         none = what.endswith(":none")
         if cur is not None and not none and cur[0] is not None and \
@@ -339,8 +344,8 @@ def targets_figure(log, ts, name, plt):
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
     xs = list(range(nb))
     w = 0.38
-    for off, side, colour in ((-w / 2, "near", "tab:green"), (w / 2, "far", "tab:red")):
-        lab = f"{side} (<= {FAR_M:g} m)" if side == "near" else f"far (> {FAR_M:g} m)"
+    for off, side, colour, lab in ((-w / 2, "near", "tab:green", f"near (<= {FAR_M:g} m)"),
+                                   (w / 2, "far", "tab:red", f"far (> {FAR_M:g} m)")):
         a1.bar([x + off for x in xs], series[f"{side}_time_s"], w, color=colour, label=lab)
         a2.bar([x + off for x in xs], series[f"{side}_coverage"], w, color=colour, label=lab)
         for x, n, v in zip(xs, series[f"{side}_targets"], series[f"{side}_time_s"]):

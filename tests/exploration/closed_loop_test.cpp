@@ -390,6 +390,15 @@ TEST(ClosedLoop, CommittedTargetsCoverAndAreDone) {
   EXPECT_LT(cut.min_clearance, 0.25) << "the corner was not cut without the two settings";
 }
 
+// Rows of the replan log: a replan (not a give-up or a resolved target), and one that took no
+// target.
+bool is_replan_row(const std::string& what) {
+  return what != "resolved" && what.rfind("give_up:", 0) != 0;
+}
+bool took_none(const std::string& what) {
+  return what.size() > 5 && what.substr(what.size() - 5) == ":none";
+}
+
 // The replan log read back: targets taken, and whether the one flown to was resolved.
 struct LogStats {
   int resolved = 0;          // "resolved" events
@@ -419,7 +428,7 @@ LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) 
     const Vec3 at{row[2].get<double>(), row[3].get<double>(), row[4].get<double>()};
     const double cpu_ms = row[6].get<double>(), cluster_ms = row[7].get<double>();
     const size_t expansions = row[8].get<size_t>();
-    const bool replan_row = what != "resolved" && what.rfind("give_up:", 0) != 0;
+    const bool replan_row = is_replan_row(what);
     if (replan_row ? (cpu_ms <= 0 || cluster_ms < 0 || cluster_ms > cpu_ms)
                    : (cpu_ms != 0 || cluster_ms != 0 || expansions != 0))
       ++s.bad_cost_rows;
@@ -437,7 +446,7 @@ LogStats log_stats(const ExplorerParams& p, const test::World& w, double t_max) 
     if (what == "give_up:returned") ++s.returned;
     if (what.rfind("give_up:", 0) == 0) continue;
     if (what.rfind("after_resolved", 0) == 0) ++s.after_resolved;
-    const bool none = what.size() > 5 && what.substr(what.size() - 5) == ":none";
+    const bool none = took_none(what);
     const bool rerank = what.rfind("stale", 0) == 0 || what.rfind("blocked", 0) == 0;
     if (rerank && has_target && !resolved && !none && dist(at, target) > 3.0) ++s.switched;
     if (what.size() > 5 && what.substr(what.size() - 5) == ":kept") {
@@ -614,9 +623,9 @@ ExhaustedReplans exhausted_replans(bool gives_up) {
   for (const auto& row : o.diagnostics["replan_log"]) {
     const std::string what = row[1].get<std::string>();
     if (what == "give_up:exhausted") ++r.exhausted;
-    if (what == "resolved" || what.rfind("give_up:", 0) == 0) continue;
+    if (!is_replan_row(what)) continue;
     r.max_expansions = std::max(r.max_expansions, row[8].get<size_t>());
-    if (what.size() < 5 || what.substr(what.size() - 5) != ":none") ++r.taken;
+    if (!took_none(what)) ++r.taken;
   }
   r.coverage = o.coverage;
   std::printf("%s: at most %zu expansions in a replan, %d exhausted, %d taken, coverage %.3f\n",
