@@ -13,7 +13,7 @@ namespace cavern::explore {
 namespace {
 
 struct Outcome {
-  double coverage = 0, t_done = -1, min_clearance = 1e9, max_speed = 0;
+  double coverage = 0, t_done = -1, min_clearance = 1e9, max_speed = 0, flown_m = 0;
   size_t replans = 0, stalls = 0;
   nlohmann::json diagnostics;  // the explorer's, at the end
 };
@@ -74,7 +74,10 @@ Outcome fly(Explorer& ex, const test::World& w, Vec3 pos, double t_max, const Ha
     o.max_speed = std::max(o.max_speed, sp);
     Vec3 next = pos;
     for (int a = 0; a < 3; ++a) next[a] += c.v[a] * dt;
-    if (!h.held || !h.held(t, next)) pos = next;
+    if (!h.held || !h.held(t, next)) {
+      o.flown_m += dist(pos, next);
+      pos = next;
+    }
     yaw += c.v[3] * dt;
     double clr = w.inside(pos) ? w.clearance(pos) : -1.0;
     if (clr >= 0 && clr < 0.3) clr = exact_clearance(w, pos);
@@ -572,13 +575,9 @@ TEST(ClosedLoop, GainRankingPrefersTheOpenEndToAPocket) {
 struct DeferChoice {
   double target_x;
   size_t deferring, taken;
+  size_t tour_changed;  // replans where the tour's first cluster is not the score's
 };
-DeferChoice deferred_choice(int defer_size, double defer_beyond_m, double x0, bool far_end_open,
-                            bool by_path = false) {
-  ExplorerParams p;
-  p.rank_by_path = by_path;
-  p.defer_cluster_size = defer_size;
-  p.defer_beyond_m = defer_beyond_m;
+DeferChoice corridor_choice(const ExplorerParams& p, double x0, bool far_end_open) {
   Explorer ex(p);
   OctoMapper& m = ex.map();
   for (int x = -1; x <= 250; ++x)
@@ -599,7 +598,17 @@ DeferChoice deferred_choice(int defer_size, double defer_beyond_m, double x0, bo
   const auto j = nlohmann::json::parse(ex.diagnostics_json());
   EXPECT_EQ(ex.replans(), 1u);
   return {j["target"][0].get<double>(), j["planning"]["deferring_replans"].get<size_t>(),
-          j["planning"]["deferred_taken"].get<size_t>()};
+          j["planning"]["deferred_taken"].get<size_t>(),
+          j["planning"]["tour_changed_first"].get<size_t>()};
+}
+
+DeferChoice deferred_choice(int defer_size, double defer_beyond_m, double x0, bool far_end_open,
+                            bool by_path = false) {
+  ExplorerParams p;
+  p.rank_by_path = by_path;
+  p.defer_cluster_size = defer_size;
+  p.defer_beyond_m = defer_beyond_m;
+  return corridor_choice(p, x0, far_end_open);
 }
 
 // The replans of a target_distance "path" exploration whose search budget is too small for
@@ -673,6 +682,66 @@ TEST(ClosedLoop, SmallFarClustersAreDeferredUntilNothingElseIsLeft) {
   const DeferChoice only_path = deferred_choice(20, 10, 15.0, false, true);
   EXPECT_LT(only_path.target_x, 1.0);
   EXPECT_EQ(only_path.taken, 1u);
+}
+
+// target_order "tour" in the same corridor. From x = 20 m the score (size and distance) takes
+// the +x end's largest cluster, 30 m away, over the -x window 20 m away; coming back for the
+// window afterwards makes the round 80 m against 70 m for the window first, which the tour
+// takes. From 35 m the +x end comes first either way (the tour may start at another of its
+// clusters).
+TEST(ClosedLoop, TourOrderTakesTheNearEndFirstWhenTheRoundIsShorter) {
+  ExplorerParams p;
+  const DeferChoice score = corridor_choice(p, 20.0, true);
+  EXPECT_GT(score.target_x, 45.0);
+  EXPECT_EQ(score.tour_changed, 0u);
+  p.tour_order = true;
+  const DeferChoice tour = corridor_choice(p, 20.0, true);
+  EXPECT_LT(tour.target_x, 1.0);
+  EXPECT_EQ(tour.tour_changed, 1u);
+  // target_distance "path" does not override the tour (its search is not run)
+  p.rank_by_path = true;
+  EXPECT_LT(corridor_choice(p, 20.0, true).target_x, 1.0);
+  EXPECT_GT(corridor_choice(p, 35.0, true).target_x, 45.0);
+  // the deferred stay behind the tour: the window is not in it
+  p.defer_cluster_size = 20;
+  p.defer_beyond_m = 10;
+  const DeferChoice deferred = corridor_choice(p, 20.0, true);
+  EXPECT_GT(deferred.target_x, 45.0);
+  EXPECT_EQ(deferred.deferring, 1u);
+}
+
+// target_order "tour" in the comb (a corridor with four dead-end spurs), with horizontal
+// frontiers as in the paper-cave runs, alone and with their other planner settings: it covers
+// the comb, is done, and flies less than the score order, which passes spurs by and comes
+// back for them (66 / 70 m against 105 / 95 m when written). With 3-D frontiers (the default)
+// the tour flew more in the comb with the cave settings (165 against 116 m): the floor's and
+// ceiling's clusters next to the path, which the straight-line tour visits one by one (README).
+TEST(ClosedLoop, TourOrderCoversTheCombFlyingLessThanTheScoreOrder) {
+  for (const bool cave_settings : {false, true}) {
+    double flown[2] = {0, 0};
+    for (const bool tour : {false, true}) {
+      ExplorerParams p;
+      p.horizontal_frontiers = true;
+      p.tour_order = tour;
+      if (cave_settings) {
+        p.keep_target = true;
+        p.resolved_replan_s = 2.0;
+        p.relaxed_start_tight = true;
+        p.waypoint_max_deviation_m = 0.15;
+        p.rank_by_path = true;
+        p.resolved_returns = 3;
+      }
+      const Outcome o = explore(test::comb(), {1.5, 1.5, 1.5}, 400, p);
+      std::printf("comb, %s%s: done at %.1f s, coverage %.3f, flown %.1f m\n",
+                  tour ? "tour" : "score", cave_settings ? ", cave settings" : "", o.t_done,
+                  o.coverage, o.flown_m);
+      EXPECT_GT(o.t_done, 0) << "never reported done";
+      EXPECT_GE(o.coverage, 0.99);
+      flown[tour ? 1 : 0] = o.flown_m;
+    }
+    EXPECT_LT(flown[1], flown[0]) << "the tour did not shorten the flight"
+                                  << (cave_settings ? " with the cave settings" : "");
+  }
 }
 
 // Information-gain ranking (gain_weight 1) explores the worlds to the end, alone and with the

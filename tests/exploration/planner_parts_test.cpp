@@ -15,6 +15,7 @@
 #include "planners/frontier_explorer/frontiers.hpp"
 #include "planners/frontier_explorer/octo_map.hpp"
 #include "planners/frontier_explorer/spline.hpp"
+#include "planners/frontier_explorer/tour.hpp"
 
 namespace cavern::explore {
 namespace {
@@ -785,6 +786,72 @@ TEST(AStar, MemoOfCellStatesGivesTheSameSearches) {
   EXPECT_LE(found, 23u);
   EXPECT_GT(expansions, 10000u);
   std::cout << found << " of 24 found, " << expansions << " expansions\n";
+}
+
+// The open tour (tour.hpp). A spur behind the start: nearest-neighbour goes ahead first and
+// comes back for it (7 m); the tour takes it first (5 m).
+TEST(Tour, TakesTheSpurBehindFirst) {
+  const std::vector<Vec3> pts{{0.9, 0, 0}, {2, 0, 0}, {-1, 0, 0}, {3, 0, 0}};
+  const std::vector<size_t> order = open_tour({0, 0, 0}, pts);
+  EXPECT_EQ(order, (std::vector<size_t>{2, 0, 1, 3}));
+  EXPECT_NEAR(open_tour_length({0, 0, 0}, pts, order), 5.0, 1e-12);
+  EXPECT_TRUE(open_tour({0, 0, 0}, {}).empty());
+  EXPECT_EQ(open_tour({0, 0, 0}, {{1, 1, 1}}), (std::vector<size_t>{0}));
+}
+
+// Against brute force over every order of 7 random targets (5,040 each), 300 problems: the
+// tour is a permutation, never shorter than the optimum (a check of the length), never longer
+// than the nearest-neighbour tour, and no 2-opt reversal shortens it. Its gap to the optimum
+// is printed and bounded: it is a local search, not an exact solver.
+TEST(Tour, IsALocalOptimumNearTheBruteForceOne) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(-20.0, 20.0);
+  int optimal = 0;
+  double worst = 1.0, sum = 0;
+  const int problems = 300;
+  for (int t = 0; t < problems; ++t) {
+    const Vec3 start{u(rng), u(rng), 0.1 * u(rng)};
+    std::vector<Vec3> pts(7);
+    for (auto& q : pts) q = {u(rng), u(rng), 0.1 * u(rng)};
+    const std::vector<size_t> order = open_tour(start, pts);
+    std::vector<size_t> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    ASSERT_EQ(sorted, (std::vector<size_t>{0, 1, 2, 3, 4, 5, 6}));
+    const double len = open_tour_length(start, pts, order);
+    std::vector<size_t> perm = sorted;
+    double best = std::numeric_limits<double>::infinity();
+    do best = std::min(best, open_tour_length(start, pts, perm));
+    while (std::next_permutation(perm.begin(), perm.end()));
+    // nearest neighbour
+    std::vector<size_t> nn;
+    std::vector<bool> used(7, false);
+    Vec3 at = start;
+    for (int k = 0; k < 7; ++k) {
+      size_t b = 0;
+      double bd = std::numeric_limits<double>::infinity();
+      for (size_t j = 0; j < 7; ++j)
+        if (!used[j] && dist(at, pts[j]) < bd) bd = dist(at, pts[j]), b = j;
+      used[b] = true;
+      nn.push_back(b);
+      at = pts[b];
+    }
+    EXPECT_GE(len, best - 1e-9);
+    EXPECT_LE(len, open_tour_length(start, pts, nn) + 1e-9);
+    for (size_t i = 0; i < 7; ++i)
+      for (size_t j = i + 1; j < 7; ++j) {
+        std::vector<size_t> r = order;
+        std::reverse(r.begin() + static_cast<std::ptrdiff_t>(i),
+                     r.begin() + static_cast<std::ptrdiff_t>(j) + 1);
+        EXPECT_GE(open_tour_length(start, pts, r), len - 1e-9) << "2-opt shortens it";
+      }
+    if (len <= best + 1e-9) ++optimal;
+    worst = std::max(worst, len / best);
+    sum += len / best;
+  }
+  std::cout << optimal << " of " << problems << " optimal, mean ratio " << sum / problems
+            << ", worst " << worst << "\n";
+  EXPECT_GE(optimal, problems * 8 / 10);
+  EXPECT_LE(worst, 1.10);
 }
 
 }  // namespace

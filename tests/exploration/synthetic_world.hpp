@@ -81,6 +81,17 @@ inline World square_ring() {
                 Box{{0, 13, 0}, {16, 16, 3}}, Box{{0, 0, 0}, {3, 16, 3}}}};
 }
 
+// A comb: a corridor 3 m wide along x (0-34 m) with dead-end spurs 2 m wide and 6 m long
+// off it, alternately to +y and -y at x = 5, 12, 19 and 26 m.
+inline World comb() {
+  World w{{Box{{0, 0, 0}, {34, 3, 3}}}};
+  for (int i = 0; i < 4; ++i) {
+    const double x = 5 + 7 * i;
+    w.free.push_back(i % 2 == 0 ? Box{{x, 3, 0}, {x + 2, 9, 3}} : Box{{x, -6, 0}, {x + 2, 0, 3}});
+  }
+  return w;
+}
+
 // Points, origins and misses of one scan; `scan()` views them as a cavern_scan.
 struct SyntheticScan {
   std::vector<double> points, origins, times, miss_dirs, miss_origins;

@@ -5,6 +5,8 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "planners/frontier_explorer/tour.hpp"
+
 namespace cavern::explore {
 
 const char* to_string(ReplanReason r) {
@@ -216,11 +218,23 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     first = static_cast<size_t>(it - ranked.begin());
     if (first > 0 && first < ranked.size()) ++deferring_replans_;
   }
+  // tour_order: the best-ranked clusters (not deferred, at most tour_candidates) in the order
+  // of an open tour from the vehicle through their targets, tried in turn by directed A*
+  if (p_.tour_order && first > 1) {
+    const size_t m = std::min(first, static_cast<size_t>(p_.tour_candidates));
+    std::vector<Vec3> pts;
+    for (size_t j = 0; j < m; ++j) pts.push_back(map_->center(cl[ranked[j].second].target));
+    std::vector<std::pair<double, size_t>> head;
+    for (const size_t o : open_tour(pos, pts)) head.push_back(ranked[o]);
+    if (head.front().second != ranked.front().second) ++tour_changed_first_;
+    std::copy(head.begin(), head.end(), ranked.begin());
+  }
+  const bool by_path = p_.rank_by_path && !p_.tour_order;
   const size_t searched = first > 0 ? first : ranked.size();  // the "path" search's pool
   // With rank_by_path, a search that ran out of expansions before reaching any of the
   // candidates falls back to A* towards them in rank order (directed, it reaches farther).
-  bool directed = !p_.rank_by_path && !ok;
-  if (p_.rank_by_path && !ranked.empty() && !ok) {
+  bool directed = !by_path && !ok;
+  if (by_path && !ranked.empty() && !ok) {
     std::vector<Vec3> goals;
     std::vector<double> prizes;
     for (size_t j = 0; j < searched && j < static_cast<size_t>(p_.path_candidates); ++j) {
@@ -261,7 +275,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     if (!directed) break;
     const size_t i = ranked[k].second;
     const Vec3 goal = map_->center(cl[i].target);
-    if (p_.rank_by_path && blacklisted(goal)) continue;  // given up by the search above
+    if (by_path && blacklisted(goal)) continue;  // given up by the search above
     if (tries++ >= p_.max_targets_per_replan) break;
     AStarResult r = astar.plan(pos, goal);
     ++astar_calls_;
@@ -522,7 +536,8 @@ std::string Explorer::diagnostics_json() const {
            {"astar_expansions", astar_expansions_},
            {"gain_evals", gain_evals_},
            {"deferring_replans", deferring_replans_},
-           {"deferred_taken", deferred_taken_}}}};
+           {"deferred_taken", deferred_taken_},
+           {"tour_changed_first", tour_changed_first_}}}};
   json why = json::object();
   for (int k = 0; k < kGiveUpReasons; ++k) why[kGiveUpNames[k]] = blacklist_why_[k];
   j["blacklist_reasons"] = std::move(why);

@@ -88,6 +88,12 @@ struct ExplorerParams {
   // path than the whole region searched. In the paper cave the directed searches never found
   // a target (8 of 8 over two runs) and each such replan cost about 13 s of CPU (README).
   bool exhausted_gives_up = false;
+  // tour_order (session 31, off by default): the tour_candidates best-ranked clusters (those
+  // not deferred) are tried in the order of an open tour from the vehicle through their
+  // targets, by straight-line length (tour.hpp), by directed A* in turn; rank_by_path's search
+  // is not run. The score still picks which clusters enter the tour when there are more.
+  bool tour_order = false;
+  int tour_candidates = 40;
   int max_targets_per_replan = 6;
   int max_expansions = 200000;
   double waypoint_spacing_m = 1.0;
@@ -264,7 +270,7 @@ class Explorer {
   size_t gain_evals_ = 0;  // view_gain calls (gain_weight)
   // defer_cluster_size: replans that put some cluster behind the others, and targets taken
   // from the deferred ones (nothing else left)
-  size_t deferring_replans_ = 0, deferred_taken_ = 0;
+  size_t deferring_replans_ = 0, deferred_taken_ = 0, tour_changed_first_ = 0;
   // why targets were given up: no traversable cell near it, A* found none, A* ran out of
   // expansions, reached and still a frontier, no progress towards it for stall_s, the
   // vehicle held in place for stuck_s on the way to it, resolved there resolved_returns times

@@ -85,6 +85,12 @@
 //                                reaching any candidate: directed A* towards each in rank
 //                                order (up to max_targets_per_replan), or give them all up
 //                                as exhausted at once (explorer.hpp)
+//   target_order                 "score" | "tour", default "score": clusters are tried in
+//                                score order, or the tour_candidates best-ranked (those not
+//                                deferred) in the order of an open tour from the vehicle
+//                                through their targets, the shortest found by straight-line
+//                                length (tour.hpp), each by directed A* (explorer.hpp)
+//   tour_candidates              integer >= 2, default 40
 //   max_targets_per_replan       integer >= 1, default 6: A* attempts per replan
 //   max_expansions               integer >= 1000, default 200000: per A* call
 //   waypoint_spacing_m    [m]    > 0, default 1
@@ -204,6 +210,8 @@ class FrontierExplorer {
     int defer_cluster_size = 0;
     double defer_beyond_m = 20.0;
     std::string exhausted_search = "directed";
+    std::string target_order = "score";
+    int tour_candidates = 40;
     int max_targets_per_replan = 6;
     int max_expansions = 200000;
     double waypoint_spacing_m = 1.0;

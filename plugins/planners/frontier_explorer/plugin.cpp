@@ -79,6 +79,14 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                "reaching any candidate: directed (A* towards each in rank order, up to "
                "max_targets_per_replan) or give_up (give them all up as exhausted)",
                {"directed", "give_up"}),
+        string("target_order", &P::target_order,
+               "score: clusters tried in score order; tour: the tour_candidates best-ranked in "
+               "the order of an open tour from the vehicle through their targets (straight "
+               "line), by directed A* (target_distance's path search is not run)",
+               {"score", "tour"}),
+        integer("tour_candidates", &P::tour_candidates, "",
+                "best-ranked clusters ordered by the tour per replan (target_order tour)",
+                Range{2, 1000, false, false}),
         integer("max_targets_per_replan", &P::max_targets_per_replan, "", "A* attempts per replan",
                 Range{1, 1000, false, false}),
         integer("max_expansions", &P::max_expansions, "", "A* node expansions per call",
@@ -181,6 +189,8 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.defer_cluster_size = p.defer_cluster_size;
   e.defer_beyond_m = p.defer_beyond_m;
   e.exhausted_gives_up = p.exhausted_search == "give_up";
+  e.tour_order = p.target_order == "tour";
+  e.tour_candidates = p.tour_candidates;
   e.max_targets_per_replan = p.max_targets_per_replan;
   e.max_expansions = p.max_expansions;
   e.waypoint_spacing_m = p.waypoint_spacing_m;
