@@ -684,6 +684,16 @@ TEST(ClosedLoop, SmallFarClustersAreDeferredUntilNothingElseIsLeft) {
   EXPECT_EQ(only_path.taken, 1u);
 }
 
+// The paper-cave runs' planner settings that the small worlds can use (README, sessions 21-27).
+void use_cave_settings(ExplorerParams& p) {
+  p.keep_target = true;
+  p.resolved_replan_s = 2.0;
+  p.relaxed_start_tight = true;
+  p.waypoint_max_deviation_m = 0.15;
+  p.rank_by_path = true;
+  p.resolved_returns = 3;
+}
+
 // target_order "tour" in the same corridor. From x = 20 m the score (size and distance) takes
 // the +x end's largest cluster, 30 m away, over the -x window 20 m away; coming back for the
 // window afterwards makes the round 80 m against 70 m for the window first, which the tour
@@ -723,14 +733,7 @@ TEST(ClosedLoop, TourOrderCoversTheCombFlyingLessThanTheScoreOrder) {
       ExplorerParams p;
       p.horizontal_frontiers = true;
       p.tour_order = tour;
-      if (cave_settings) {
-        p.keep_target = true;
-        p.resolved_replan_s = 2.0;
-        p.relaxed_start_tight = true;
-        p.waypoint_max_deviation_m = 0.15;
-        p.rank_by_path = true;
-        p.resolved_returns = 3;
-      }
+      if (cave_settings) use_cave_settings(p);
       const Outcome o = explore(test::comb(), {1.5, 1.5, 1.5}, 400, p);
       std::printf("comb, %s%s: done at %.1f s, coverage %.3f, flown %.1f m\n",
                   tour ? "tour" : "score", cave_settings ? ", cave settings" : "", o.t_done,
@@ -754,14 +757,7 @@ TEST(ClosedLoop, GainRankingCoversAndIsDone) {
   p.replan_log = true;
   p.gain_weight = 1.0;
   for (const bool cave_settings : {false, true}) {
-    if (cave_settings) {
-      p.keep_target = true;
-      p.resolved_replan_s = 2.0;
-      p.relaxed_start_tight = true;
-      p.waypoint_max_deviation_m = 0.15;
-      p.rank_by_path = true;
-      p.resolved_returns = 3;
-    }
+    if (cave_settings) use_cave_settings(p);
     const LogStats room = log_stats(p, test::box_room({0, 0, 0}, {10, 7, 3}), 240);
     const LogStats l = log_stats(p, test::l_corridor(), 300);
     const LogStats r = log_stats(p, ring, 300);
