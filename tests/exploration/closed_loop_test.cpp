@@ -723,27 +723,30 @@ TEST(ClosedLoop, TourOrderTakesTheNearEndFirstWhenTheRoundIsShorter) {
 // target_order "tour" in the comb (a corridor with four dead-end spurs), with horizontal
 // frontiers as in the paper-cave runs, alone and with their other planner settings: it covers
 // the comb, is done, and flies less than the score order, which passes spurs by and comes
-// back for them (66 / 70 m against 105 / 95 m when written). With 3-D frontiers (the default)
+// back for them, with straight-line and with flown distances (66 / 70 m and 83 / 60 m against
+// 105 / 95 m when written). With 3-D frontiers (the default)
 // the tour flew more in the comb with the cave settings (165 against 116 m): the floor's and
 // ceiling's clusters next to the path, which the straight-line tour visits one by one (README).
 TEST(ClosedLoop, TourOrderCoversTheCombFlyingLessThanTheScoreOrder) {
   for (const bool cave_settings : {false, true}) {
-    double flown[2] = {0, 0};
-    for (const bool tour : {false, true}) {
+    double flown[3] = {0, 0, 0};
+    const char* names[3] = {"score", "tour", "tour, flown distances"};
+    for (const int order : {0, 1, 2}) {
       ExplorerParams p;
       p.horizontal_frontiers = true;
-      p.tour_order = tour;
+      p.tour_order = order > 0;
+      p.tour_flown = order == 2;
       if (cave_settings) use_cave_settings(p);
       const Outcome o = explore(test::comb(), {1.5, 1.5, 1.5}, 400, p);
-      std::printf("comb, %s%s: done at %.1f s, coverage %.3f, flown %.1f m\n",
-                  tour ? "tour" : "score", cave_settings ? ", cave settings" : "", o.t_done,
-                  o.coverage, o.flown_m);
+      std::printf("comb, %s%s: done at %.1f s, coverage %.3f, flown %.1f m\n", names[order],
+                  cave_settings ? ", cave settings" : "", o.t_done, o.coverage, o.flown_m);
       EXPECT_GT(o.t_done, 0) << "never reported done";
       EXPECT_GE(o.coverage, 0.99);
-      flown[tour ? 1 : 0] = o.flown_m;
+      flown[order] = o.flown_m;
     }
-    EXPECT_LT(flown[1], flown[0]) << "the tour did not shorten the flight"
-                                  << (cave_settings ? " with the cave settings" : "");
+    for (const int order : {1, 2})
+      EXPECT_LT(flown[order], flown[0]) << names[order] << " did not shorten the flight"
+                                        << (cave_settings ? " with the cave settings" : "");
   }
 }
 

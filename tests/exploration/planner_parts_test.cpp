@@ -854,5 +854,39 @@ TEST(Tour, IsALocalOptimumNearTheBruteForceOne) {
   EXPECT_LE(worst, 1.10);
 }
 
+// FlownGraph: a U flown along x at y = 0 (0 to 10 m), over to y = 5 m and back along x at
+// y = 5 in 1 cm steps. The ends of the U are 5 m apart in a straight line and 25 m apart along
+// the flight; closing the U (flying back to the start) links them.
+TEST(Tour, FlownDistancesRunAlongTheFlight) {
+  FlownGraph g;
+  auto fly_to = [&](Vec3 from, const Vec3& to) {
+    const double len = dist(from, to);
+    for (int i = 0; i <= static_cast<int>(len * 100); ++i) g.add(from + (i / (len * 100)) * (to - from));
+  };
+  fly_to({0, 0, 1}, {10, 0, 1});
+  fly_to({10, 0, 1}, {10, 5, 1});
+  fly_to({10, 5, 1}, {0, 5, 1});
+  EXPECT_NEAR(static_cast<double>(g.size()), 26.0, 1.0);  // a node a metre
+  const std::vector<Vec3> pts{{0, 5.2, 1}, {10, 2.5, 1}};
+  const auto d = flown_distances(g, {0, -0.2, 1}, pts);
+  // 25.4 m round the U, less 2 - sqrt(2) at each corner, where the nodes a metre either side
+  // are within the 1.5 m links
+  EXPECT_NEAR(d[0][1], 25.4 - 2 * (2 - std::sqrt(2.0)), 0.1) << "round the U";
+  EXPECT_NEAR(d[1][0], d[0][1], 1e-12);
+  // the middle of the U's base is half a node spacing from its nearest node
+  EXPECT_NEAR(d[0][2], 12.7 - (2 - std::sqrt(2.0)), 1.0);
+  EXPECT_NEAR(d[1][2], 12.7 - (2 - std::sqrt(2.0)), 1.0);
+  EXPECT_DOUBLE_EQ(d[0][0], 0.0);
+  // with the straight line the far end of the U is as near as the middle of its base
+  EXPECT_EQ(open_tour({0, -0.2, 1}, pts), (std::vector<size_t>{0, 1}));
+  EXPECT_EQ(open_tour(d), (std::vector<size_t>{1, 0}));
+  fly_to({0, 5, 1}, {0, 0.5, 1});  // back down: the nodes near the start link up
+  const auto closed = flown_distances(g, {0, -0.2, 1}, pts);
+  EXPECT_NEAR(closed[0][1], 5.4, 0.1);
+  // an empty graph gives the straight line
+  const auto straight = flown_distances(FlownGraph{}, {0, -0.2, 1}, pts);
+  EXPECT_NEAR(straight[0][1], 5.4, 1e-12);
+}
+
 }  // namespace
 }  // namespace cavern::explore

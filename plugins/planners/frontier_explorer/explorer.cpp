@@ -225,7 +225,9 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     std::vector<Vec3> pts;
     for (size_t j = 0; j < m; ++j) pts.push_back(map_->center(cl[ranked[j].second].target));
     std::vector<std::pair<double, size_t>> head;
-    for (const size_t o : open_tour(pos, pts)) head.push_back(ranked[o]);
+    const std::vector<size_t> order =
+        p_.tour_flown ? open_tour(flown_distances(flown_, pos, pts)) : open_tour(pos, pts);
+    for (const size_t o : order) head.push_back(ranked[o]);
     if (head.front().second != ranked.front().second) ++tour_changed_first_;
     std::copy(head.begin(), head.end(), ranked.begin());
   }
@@ -407,6 +409,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
   Command cmd;
   if (has_path_ && target_resolved_) resolved_flight_s_ += t - now_;
   now_ = t;
+  if (p_.tour_order && p_.tour_flown) flown_.add(pos);
   if (scan) {
     const InsertStats st = map_->insert(*scan);
     const double c0 = thread_cpu_s();

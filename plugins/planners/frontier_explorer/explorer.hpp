@@ -36,6 +36,7 @@
 #include "planners/frontier_explorer/map_tally.hpp"
 #include "planners/frontier_explorer/octo_map.hpp"
 #include "planners/frontier_explorer/spline.hpp"
+#include "planners/frontier_explorer/tour.hpp"
 
 namespace cavern::explore {
 
@@ -94,6 +95,9 @@ struct ExplorerParams {
   // is not run. The score still picks which clusters enter the tour when there are more.
   bool tour_order = false;
   int tour_candidates = 40;
+  // tour_flown: the tour's lengths run along the flown path (FlownGraph: a node a metre, links
+  // within 1.5 m) from the node nearest each target, instead of the straight line
+  bool tour_flown = false;
   int max_targets_per_replan = 6;
   int max_expansions = 200000;
   double waypoint_spacing_m = 1.0;
@@ -271,6 +275,7 @@ class Explorer {
   // defer_cluster_size: replans that put some cluster behind the others, and targets taken
   // from the deferred ones (nothing else left)
   size_t deferring_replans_ = 0, deferred_taken_ = 0, tour_changed_first_ = 0;
+  FlownGraph flown_;  // tour_flown
   // why targets were given up: no traversable cell near it, A* found none, A* ran out of
   // expansions, reached and still a frontier, no progress towards it for stall_s, the
   // vehicle held in place for stuck_s on the way to it, resolved there resolved_returns times

@@ -91,6 +91,10 @@
 //                                through their targets, the shortest found by straight-line
 //                                length (tour.hpp), each by directed A* (explorer.hpp)
 //   tour_candidates              integer >= 2, default 40
+//   tour_distance                "straight" | "flown", default "straight": the tour's lengths
+//                                are straight lines, or run along the path flown so far (a
+//                                node a metre, linked to those within 1.5 m) from the node
+//                                nearest each target (tour.hpp: FlownGraph)
 //   max_targets_per_replan       integer >= 1, default 6: A* attempts per replan
 //   max_expansions               integer >= 1000, default 200000: per A* call
 //   waypoint_spacing_m    [m]    > 0, default 1
@@ -212,6 +216,7 @@ class FrontierExplorer {
     std::string exhausted_search = "directed";
     std::string target_order = "score";
     int tour_candidates = 40;
+    std::string tour_distance = "straight";
     int max_targets_per_replan = 6;
     int max_expansions = 200000;
     double waypoint_spacing_m = 1.0;

@@ -1,7 +1,10 @@
 #include "planners/frontier_explorer/tour.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <functional>
 #include <limits>
+#include <queue>
 
 namespace cavern::explore {
 namespace {
@@ -71,12 +74,18 @@ struct Tour {
 
 std::vector<size_t> open_tour(const Vec3& start, const std::vector<Vec3>& pts) {
   const size_t n = pts.size();
-  if (n == 0) return {};
-  Tour t;
-  t.d.assign(n + 1, std::vector<double>(n + 1, 0.0));
+  std::vector<std::vector<double>> d(n + 1, std::vector<double>(n + 1, 0.0));
   auto node = [&](size_t i) -> const Vec3& { return i == 0 ? start : pts[i - 1]; };
   for (size_t i = 0; i <= n; ++i)
-    for (size_t j = 0; j <= n; ++j) t.d[i][j] = dist(node(i), node(j));
+    for (size_t j = 0; j <= n; ++j) d[i][j] = dist(node(i), node(j));
+  return open_tour(d);
+}
+
+std::vector<size_t> open_tour(const std::vector<std::vector<double>>& d) {
+  if (d.size() < 2) return {};
+  const size_t n = d.size() - 1;
+  Tour t;
+  t.d = d;
   // nearest neighbour from the start
   std::vector<bool> used(n + 1, false);
   used[0] = true;
@@ -85,7 +94,7 @@ std::vector<size_t> open_tour(const Vec3& start, const std::vector<Vec3>& pts) {
     size_t best = 0;
     double bd = std::numeric_limits<double>::infinity();
     for (size_t j = 1; j <= n; ++j)
-      if (!used[j] && t.d[t.p.back()][j] < bd) {
+      if (!used[j] && (best == 0 || t.d[t.p.back()][j] < bd)) {
         bd = t.d[t.p.back()][j];
         best = j;
       }
@@ -100,6 +109,96 @@ std::vector<size_t> open_tour(const Vec3& start, const std::vector<Vec3>& pts) {
   order.reserve(n);
   for (size_t k = 1; k <= n; ++k) order.push_back(t.p[k] - 1);
   return order;
+}
+
+FlownGraph::FlownGraph(double spacing_m, double link_m) : spacing_m_(spacing_m), link_m_(link_m) {}
+
+uint64_t FlownGraph::cell(const Vec3& p, int dx, int dy, int dz) const {
+  auto c = [&](double v, int o) {
+    return static_cast<uint64_t>(static_cast<int64_t>(std::floor(v / link_m_)) + o + (1 << 20)) &
+           0x1fffff;
+  };
+  return c(p[0], dx) << 42 | c(p[1], dy) << 21 | c(p[2], dz);
+}
+
+void FlownGraph::add(const Vec3& p) {
+  if (!nodes_.empty() && dist(p, nodes_.back()) < spacing_m_) return;
+  const size_t i = nodes_.size();
+  nodes_.push_back(p);
+  links_.emplace_back();
+  auto link = [&](size_t j) {
+    const double l = dist(nodes_[i], nodes_[j]);
+    links_[i].push_back({j, l});
+    links_[j].push_back({i, l});
+  };
+  if (i > 0) link(i - 1);
+  std::vector<size_t> near;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        const auto it = cells_.find(cell(p, dx, dy, dz));
+        if (it == cells_.end()) continue;
+        for (const size_t j : it->second)
+          if (j + 1 != i && dist(p, nodes_[j]) <= link_m_) near.push_back(j);
+      }
+  std::sort(near.begin(), near.end());
+  for (const size_t j : near) link(j);
+  cells_[cell(p)].push_back(i);
+}
+
+size_t FlownGraph::nearest(const Vec3& p) const {
+  size_t best = 0;
+  double bd = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < nodes_.size(); ++i)
+    if (dist(p, nodes_[i]) < bd) {
+      bd = dist(p, nodes_[i]);
+      best = i;
+    }
+  return best;
+}
+
+std::vector<double> FlownGraph::distances_from(size_t from) const {
+  std::vector<double> d(nodes_.size(), std::numeric_limits<double>::infinity());
+  using QE = std::pair<double, size_t>;
+  std::priority_queue<QE, std::vector<QE>, std::greater<QE>> open;
+  d[from] = 0;
+  open.push({0.0, from});
+  while (!open.empty()) {
+    const auto [g, i] = open.top();
+    open.pop();
+    if (g > d[i]) continue;
+    for (const auto& [j, l] : links_[i])
+      if (g + l < d[j]) {
+        d[j] = g + l;
+        open.push({d[j], j});
+      }
+  }
+  return d;
+}
+
+std::vector<std::vector<double>> flown_distances(const FlownGraph& g, const Vec3& start,
+                                                 const std::vector<Vec3>& pts) {
+  const size_t n = pts.size();
+  std::vector<std::vector<double>> d(n + 1, std::vector<double>(n + 1, 0.0));
+  auto point = [&](size_t i) -> const Vec3& { return i == 0 ? start : pts[i - 1]; };
+  if (g.size() == 0) {
+    for (size_t i = 0; i <= n; ++i)
+      for (size_t j = 0; j <= n; ++j) d[i][j] = dist(point(i), point(j));
+    return d;
+  }
+  std::vector<size_t> at(n + 1);
+  std::vector<double> off(n + 1);
+  for (size_t i = 0; i <= n; ++i) {
+    at[i] = g.nearest(point(i));
+    off[i] = dist(point(i), g.node(at[i]));
+  }
+  std::unordered_map<size_t, std::vector<double>> from;  // one Dijkstra per distinct node
+  for (size_t i = 0; i <= n; ++i)
+    if (!from.count(at[i])) from.emplace(at[i], g.distances_from(at[i]));
+  for (size_t i = 0; i <= n; ++i)
+    for (size_t j = 0; j <= n; ++j)
+      if (i != j) d[i][j] = off[i] + from.at(at[i])[at[j]] + off[j];
+  return d;
 }
 
 double open_tour_length(const Vec3& start, const std::vector<Vec3>& pts,

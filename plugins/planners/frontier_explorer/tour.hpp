@@ -13,6 +13,9 @@
 #define CAVERN_PLUGINS_FRONTIER_EXPLORER_TOUR_HPP
 
 #include <cstddef>
+#include <cstdint>
+#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "planners/frontier_explorer/grid.hpp"
@@ -22,6 +25,37 @@ namespace cavern::explore {
 // The order (indices into pts) in which an open path from start visits every point once.
 // Deterministic: ties go to the lower index, moves are tried in a fixed order.
 std::vector<size_t> open_tour(const Vec3& start, const std::vector<Vec3>& pts);
+
+// The same on a symmetric distance matrix over n + 1 nodes, node 0 the start;
+// the order is of nodes 1..n, as indices 0..n-1.
+std::vector<size_t> open_tour(const std::vector<std::vector<double>>& d);
+
+// The flown path as a graph (tour_distance "flown"): a node every spacing_m of flight, linked
+// to the node before it and to every node within link_m (where the vehicle came back), so
+// that its distances run through space the vehicle has flown, not through rock as the
+// straight line does between two galleries side by side.
+class FlownGraph {
+ public:
+  explicit FlownGraph(double spacing_m = 1.0, double link_m = 1.5);
+  void add(const Vec3& p);  // with every position; a node once spacing_m from the last one
+  size_t size() const { return nodes_.size(); }
+  const Vec3& node(size_t i) const { return nodes_[i]; }
+  size_t nearest(const Vec3& p) const;                     // size() > 0; ties: lower index
+  std::vector<double> distances_from(size_t from) const;  // Dijkstra over the links
+
+ private:
+  double spacing_m_, link_m_;
+  std::vector<Vec3> nodes_;
+  std::vector<std::vector<std::pair<size_t, double>>> links_;
+  std::unordered_map<uint64_t, std::vector<size_t>> cells_;  // nodes by link_m cell
+  uint64_t cell(const Vec3& p, int dx = 0, int dy = 0, int dz = 0) const;
+};
+
+// The tour's matrix over start and pts through the graph: d(a, b) = |a - n_a| + D(n_a, n_b) +
+// |n_b - b|, n_a the node nearest a, D the graph's distance; the straight line while the graph
+// is empty.
+std::vector<std::vector<double>> flown_distances(const FlownGraph& g, const Vec3& start,
+                                                 const std::vector<Vec3>& pts);
 
 // The length of the open path from start through pts in that order.
 double open_tour_length(const Vec3& start, const std::vector<Vec3>& pts,
