@@ -861,7 +861,8 @@ TEST(Tour, FlownDistancesRunAlongTheFlight) {
   FlownGraph g;
   auto fly_to = [&](Vec3 from, const Vec3& to) {
     const double len = dist(from, to);
-    for (int i = 0; i <= static_cast<int>(len * 100); ++i) g.add(from + (i / (len * 100)) * (to - from));
+    for (int i = 0; i <= static_cast<int>(len * 100); ++i)
+      g.add(from + (i / (len * 100)) * (to - from));
   };
   fly_to({0, 0, 1}, {10, 0, 1});
   fly_to({10, 0, 1}, {10, 5, 1});

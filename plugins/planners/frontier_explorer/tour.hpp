@@ -40,7 +40,7 @@ class FlownGraph {
   void add(const Vec3& p);  // with every position; a node once spacing_m from the last one
   size_t size() const { return nodes_.size(); }
   const Vec3& node(size_t i) const { return nodes_[i]; }
-  size_t nearest(const Vec3& p) const;                     // size() > 0; ties: lower index
+  size_t nearest(const Vec3& p) const;                    // size() > 0; ties: lower index
   std::vector<double> distances_from(size_t from) const;  // Dijkstra over the links
 
  private:
