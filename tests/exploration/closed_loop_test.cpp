@@ -712,6 +712,11 @@ TEST(ClosedLoop, TourOrderTakesTheNearEndFirstWhenTheRoundIsShorter) {
   p.rank_by_path = true;
   EXPECT_LT(corridor_choice(p, 20.0, true).target_x, 1.0);
   EXPECT_GT(corridor_choice(p, 35.0, true).target_x, 45.0);
+  // a window smaller than tour_min_cluster_size is left out of the tour, and comes after it
+  p.tour_min_cluster_size = 20;
+  EXPECT_GT(corridor_choice(p, 20.0, true).target_x, 45.0);
+  EXPECT_LT(corridor_choice(p, 20.0, false).target_x, 1.0) << "the window alone is not taken";
+  p.tour_min_cluster_size = 0;
   // the deferred stay behind the tour: the window is not in it
   p.defer_cluster_size = 20;
   p.defer_beyond_m = 10;

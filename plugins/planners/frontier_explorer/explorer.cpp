@@ -218,16 +218,24 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     first = static_cast<size_t>(it - ranked.begin());
     if (first > 0 && first < ranked.size()) ++deferring_replans_;
   }
-  // tour_order: the best-ranked clusters (not deferred, at most tour_candidates) in the order
-  // of an open tour from the vehicle through their targets, tried in turn by directed A*
-  if (p_.tour_order && first > 1) {
-    const size_t m = std::min(first, static_cast<size_t>(p_.tour_candidates));
+  // tour_order: the best-ranked clusters (not deferred, of at least tour_min_cluster_size
+  // cells, at most tour_candidates) in the order of an open tour from the vehicle through
+  // their targets, then the others not deferred in rank order; tried in turn by directed A*
+  if (p_.tour_order && first > 0) {
+    std::vector<std::pair<double, size_t>> tour, rest;
+    for (size_t j = 0; j < first; ++j)
+      (tour.size() < static_cast<size_t>(p_.tour_candidates) &&
+               cl[ranked[j].second].size >= static_cast<size_t>(p_.tour_min_cluster_size)
+           ? tour
+           : rest)
+          .push_back(ranked[j]);
     std::vector<Vec3> pts;
-    for (size_t j = 0; j < m; ++j) pts.push_back(map_->center(cl[ranked[j].second].target));
-    std::vector<std::pair<double, size_t>> head;
+    for (const auto& r : tour) pts.push_back(map_->center(cl[r.second].target));
     const std::vector<size_t> order =
         p_.tour_flown ? open_tour(flown_distances(flown_, pos, pts)) : open_tour(pos, pts);
-    for (const size_t o : order) head.push_back(ranked[o]);
+    std::vector<std::pair<double, size_t>> head;
+    for (const size_t o : order) head.push_back(tour[o]);
+    head.insert(head.end(), rest.begin(), rest.end());
     if (head.front().second != ranked.front().second) ++tour_changed_first_;
     std::copy(head.begin(), head.end(), ranked.begin());
   }

@@ -91,6 +91,8 @@
 //                                through their targets, the shortest found by straight-line
 //                                length (tour.hpp), each by directed A* (explorer.hpp)
 //   tour_candidates              integer >= 2, default 40
+//   tour_min_cluster_size        integer >= 0, default 0: smaller clusters are left out of
+//                                the tour and tried after it, in rank order
 //   tour_distance                "straight" | "flown", default "straight": the tour's lengths
 //                                are straight lines, or run along the path flown so far (a
 //                                node a metre, linked to those within 1.5 m) from the node
@@ -216,6 +218,7 @@ class FrontierExplorer {
     std::string exhausted_search = "directed";
     std::string target_order = "score";
     int tour_candidates = 40;
+    int tour_min_cluster_size = 0;
     std::string tour_distance = "straight";
     int max_targets_per_replan = 6;
     int max_expansions = 200000;

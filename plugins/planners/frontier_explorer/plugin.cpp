@@ -84,6 +84,10 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                "the order of an open tour from the vehicle through their targets (straight "
                "line), by directed A* (target_distance's path search is not run)",
                {"score", "tour"}),
+        integer("tour_min_cluster_size", &P::tour_min_cluster_size, "cells",
+                "target_order tour: smaller clusters are left out of the tour and tried after "
+                "it in rank order (0 = all enter it)",
+                Range{0, 1e9, false, false}),
         string("tour_distance", &P::tour_distance,
                "target_order tour, its lengths: straight (the straight line) or flown (along "
                "the path flown so far, from the node nearest each target)",
@@ -195,6 +199,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.exhausted_gives_up = p.exhausted_search == "give_up";
   e.tour_order = p.target_order == "tour";
   e.tour_candidates = p.tour_candidates;
+  e.tour_min_cluster_size = p.tour_min_cluster_size;
   e.tour_flown = p.tour_distance == "flown";
   e.max_targets_per_replan = p.max_targets_per_replan;
   e.max_expansions = p.max_expansions;
