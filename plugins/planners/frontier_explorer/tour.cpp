@@ -70,15 +70,21 @@ struct Tour {
   }
 };
 
-}  // namespace
-
-std::vector<size_t> open_tour(const Vec3& start, const std::vector<Vec3>& pts) {
+// The straight-line matrix over start (node 0) and pts (nodes 1..n).
+std::vector<std::vector<double>> straight_distances(const Vec3& start,
+                                                    const std::vector<Vec3>& pts) {
   const size_t n = pts.size();
   std::vector<std::vector<double>> d(n + 1, std::vector<double>(n + 1, 0.0));
   auto node = [&](size_t i) -> const Vec3& { return i == 0 ? start : pts[i - 1]; };
   for (size_t i = 0; i <= n; ++i)
     for (size_t j = 0; j <= n; ++j) d[i][j] = dist(node(i), node(j));
-  return open_tour(d);
+  return d;
+}
+
+}  // namespace
+
+std::vector<size_t> open_tour(const Vec3& start, const std::vector<Vec3>& pts) {
+  return open_tour(straight_distances(start, pts));
 }
 
 std::vector<size_t> open_tour(const std::vector<std::vector<double>>& d) {
@@ -178,14 +184,10 @@ std::vector<double> FlownGraph::distances_from(size_t from) const {
 
 std::vector<std::vector<double>> flown_distances(const FlownGraph& g, const Vec3& start,
                                                  const std::vector<Vec3>& pts) {
+  if (g.size() == 0) return straight_distances(start, pts);
   const size_t n = pts.size();
   std::vector<std::vector<double>> d(n + 1, std::vector<double>(n + 1, 0.0));
   auto point = [&](size_t i) -> const Vec3& { return i == 0 ? start : pts[i - 1]; };
-  if (g.size() == 0) {
-    for (size_t i = 0; i <= n; ++i)
-      for (size_t j = 0; j <= n; ++j) d[i][j] = dist(point(i), point(j));
-    return d;
-  }
   std::vector<size_t> at(n + 1);
   std::vector<double> off(n + 1);
   for (size_t i = 0; i <= n; ++i) {
