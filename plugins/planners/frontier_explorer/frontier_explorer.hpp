@@ -88,8 +88,8 @@
 //   target_order                 "score" | "tour", default "score": clusters are tried in
 //                                score order, or the tour_candidates best-ranked (those not
 //                                deferred) in the order of an open tour from the vehicle
-//                                through their targets, the shortest found by straight-line
-//                                length (tour.hpp), each by directed A* (explorer.hpp)
+//                                through their targets, the shortest found by the lengths of
+//                                tour_distance (tour.hpp), each by directed A* (explorer.hpp)
 //   tour_candidates              integer >= 2, default 40
 //   tour_min_cluster_size        integer >= 0, default 0: smaller clusters are left out of
 //                                the tour and tried after it, in rank order

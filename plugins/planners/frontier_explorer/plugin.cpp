@@ -81,8 +81,8 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                {"directed", "give_up"}),
         string("target_order", &P::target_order,
                "score: clusters tried in score order; tour: the tour_candidates best-ranked in "
-               "the order of an open tour from the vehicle through their targets (straight "
-               "line), by directed A* (target_distance's path search is not run)",
+               "the order of an open tour from the vehicle through their targets (lengths: "
+               "tour_distance), by directed A* (target_distance's path search is not run)",
                {"score", "tour"}),
         integer("tour_min_cluster_size", &P::tour_min_cluster_size, "cells",
                 "target_order tour: smaller clusters are left out of the tour and tried after "
