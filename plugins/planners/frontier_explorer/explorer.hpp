@@ -92,8 +92,8 @@ struct ExplorerParams {
   // tour_order (session 31, off by default): the tour_candidates best-ranked clusters (those
   // not deferred, of at least tour_min_cluster_size cells) are tried in the order of an open tour
   // from the vehicle through their targets, by straight-line length or along the flown path
-  // (tour_flown; tour.hpp), by directed A* in turn; rank_by_path's search is not run. The score still picks which clusters enter the tour
-  // when there are more.
+  // (tour_flown; tour.hpp), by directed A* in turn; rank_by_path's search is not run. The score
+  // still picks which clusters enter the tour when there are more.
   bool tour_order = false;
   int tour_candidates = 40;
   // only clusters of at least this many cells enter the tour; the smaller follow it in rank
