@@ -516,6 +516,83 @@ TEST(ClosedLoop, PaperModeBarrierAtTicks) {
   EXPECT_GT(st.ticks_negative, 0);
 }
 
+// The paper cave's closest approaches to the cloud (session 32): hovering in a passage 1.4 m
+// wide, held by the backup filter under the 1 N force, the vehicle swung from wall to wall
+// with geofence pushing it. Here: quadrotor16 with the cave's vehicle params (integral gains,
+// integral_unwind), walls x = -0.7 and x = +0.7 (0.45 m of clearance each side in the middle,
+// inside geofence's 0.5 m soft margin), starting 0.2 m from the +x wall, commanded to hover
+// through geofence, under force_n along x that changes sign every 1.5 s. Returns the least
+// clearance and the widest swing in x over the last 6 of 12 s.
+struct PassageStats {
+  double min_clearance = INFINITY;
+  double late_swing = 0;
+};
+PassageStats hover_in_passage(const filters::Geofence::Params& gp, double force_n) {
+  constexpr double kHalf = 0.7;
+  std::vector<double> pts = Cloud::wall_x(-kHalf, 0, 1.5, 3.0, 0.1).points();
+  const std::vector<double> far = Cloud::wall_x(kHalf, 0, 1.5, 3.0, 0.1).points();
+  pts.insert(pts.end(), far.begin(), far.end());
+  const Cloud cloud(std::move(pts));
+  plugins::Quadrotor16Model::Params qp;
+  qp.gain_v_i = 0.3;
+  qp.gain_vz_i = 1.5;
+  qp.integral_unwind = true;
+  QuadOwned q{plugins::Quadrotor16Model(qp)};
+  const filters::Geofence f(gp, kRadius, VehicleRef(vehicle_ref(q)));
+  Plant plant(vehicle_ref(q), 0.001, 0.01);
+  const double p0[3] = {kHalf - kRadius - 0.2, 0, 1.5};
+  q.model().hover_state(p0, 0.0, plant.x().data());
+  const double v_in[4] = {0, 0, 0, 0};
+  PassageStats st;
+  double lo = INFINITY, hi = -INFINITY;
+  for (int k = 0; k < 1200; ++k) {
+    auto& x = plant.x();
+    cavern_filter_input in{k * 0.01, x.data(), static_cast<uint32_t>(x.size()), v_in, cloud.abi()};
+    cavern_filter_output out = fresh_output();
+    f.filter(in, out);
+    const double d[3] = {(k / 150) % 2 == 0 ? force_n : -force_n, 0, 0};
+    plant.step(out.v_safe, d);
+    st.min_clearance = std::min(st.min_clearance, kHalf - std::abs(x[0]) - kRadius);
+    if (k >= 600) lo = std::min(lo, x[0]), hi = std::max(hi, x[0]);
+  }
+  st.late_swing = hi - lo;
+  return st;
+}
+
+// The paper's law (the position alone) is underdamped against the plant's lag: under +/-1 N
+// the vehicle hits a wall, under +/-0.6 N it comes within 0.1 m. Applied 0.3 s ahead
+// (lookahead_s) it keeps 0.14 m and 0.18 m. Without a force, the look-ahead alone still
+// chatters where the nearest wall changes sides; with opposite_wall the vehicle settles in
+// the middle.
+TEST(ClosedLoop, GeofenceLookaheadHoldsAHoverInANarrowPassageOffBothWalls) {
+  filters::Geofence::Params paper, ahead, both;
+  ahead.lookahead_s = 0.3;
+  both.lookahead_s = 0.3;
+  both.opposite_wall = true;
+  const PassageStats p10 = hover_in_passage(paper, 1.0), a10 = hover_in_passage(ahead, 1.0);
+  const PassageStats p06 = hover_in_passage(paper, 0.6), a06 = hover_in_passage(ahead, 0.6);
+  const PassageStats p0 = hover_in_passage(paper, 0.0), a0 = hover_in_passage(ahead, 0.0),
+                     b0 = hover_in_passage(both, 0.0), b10 = hover_in_passage(both, 1.0);
+  std::printf(
+      "hover in a 1.4 m passage, min clearance / late swing (m): +/-1 N: paper %.3f / %.3f, "
+      "lookahead %.3f / %.3f, with opposite wall %.3f / %.3f; +/-0.6 N: paper %.3f / %.3f, "
+      "lookahead %.3f / %.3f; no force: paper %.3f / %.3f, lookahead %.3f / %.3f, with "
+      "opposite wall %.3f / %.3f\n",
+      p10.min_clearance, p10.late_swing, a10.min_clearance, a10.late_swing, b10.min_clearance,
+      b10.late_swing, p06.min_clearance, p06.late_swing, a06.min_clearance, a06.late_swing,
+      p0.min_clearance, p0.late_swing, a0.min_clearance, a0.late_swing, b0.min_clearance,
+      b0.late_swing);
+  EXPECT_LT(p10.min_clearance, 0.0);
+  EXPECT_GT(a10.min_clearance, 0.1);
+  EXPECT_GT(b10.min_clearance, 0.1);
+  EXPECT_LT(p06.min_clearance, 0.12);
+  EXPECT_GT(a06.min_clearance, 0.17);
+  EXPECT_LT(a06.late_swing, 0.6 * p06.late_swing);
+  EXPECT_GT(p0.late_swing, 0.2);  // the limit cycle
+  EXPECT_GT(a0.late_swing, 0.03);
+  EXPECT_LT(b0.late_swing, 0.02);
+}
+
 TEST(ClosedLoop, BaselinesAgainstTheWall) {
   {
     QuadOwned q;
