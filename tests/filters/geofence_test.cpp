@@ -108,7 +108,7 @@ TEST(Geofence, OppositeWallCentresInsteadOfSwitchingSidesInANarrowPassage) {
   double prev = INFINITY;
   for (double x = -0.3; x <= 0.3 + 1e-9; x += 0.01) {
     const double v = run_at(two, cloud, x, hover).v_safe[0];
-    EXPECT_LE(v, prev + 1e-12) << x;              // a spring: more push the farther out
+    EXPECT_LE(v, prev + 1e-12) << x;  // a spring: more push the farther out
     if (prev < INFINITY) {
       EXPECT_LT(prev - v, 0.03) << x;  // no jump
     }
