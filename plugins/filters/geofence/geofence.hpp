@@ -17,9 +17,10 @@
 //
 // Opposite wall (opposite_wall, off by default; session 32). In a passage narrower than twice
 // the soft margin the nearest point changes sides at the middle, and so does the push: the
-// law is discontinuous there and the lagging plant flies from wall to wall (in the paper cave
-// a hovering vehicle swung +/-0.3 m at up to 0.7 m/s between walls 1.4 m apart and came within
-// 0.12 m of them). With opposite_wall, a second query from the mirror point p - (o - p) finds
+// law is discontinuous there and the vehicle chatters about the middle (in the closed-loop
+// test of a hover between walls 1.4 m apart without a force: 0.08 m of swing with the
+// look-ahead below, 0.016 m with opposite_wall as well). With opposite_wall, a second query
+// from the mirror point p - (o - p) finds
 // o2, the nearest point on the far side; if it lies across the vehicle from o (n . n2 < -0.5),
 // both are taken as parallel walls normal to a = (n - n2) / |n - n2|. Each limits the speed
 // towards it, v . a <= L(c) and -v . a <= L(c2) (L the limit above), and v . a is clamped
@@ -31,7 +32,9 @@
 //
 // Look-ahead (lookahead_s > 0, off by default; session 32). The plant lags its command, so a
 // law of the position alone is underdamped: pushed out at the soft margin, the vehicle is
-// still moving when the push ends, and between two walls it swings from one to the other.
+// still moving when the push ends, and between two walls it swings from one to the other (in
+// the paper cave a vehicle held in its backup swung +/-0.3 m at up to 0.7 m/s between walls
+// 1.4 m apart and came within 0.12 m of them, session 30's closest passes).
 // With lookahead_s = tau the law is applied at the position tau ahead, p + tau v (v the
 // estimate's velocity): moving towards a wall it sees less clearance and brakes sooner, moving
 // away it sees more and stops pushing sooner (phase lead, as the D term of a PD loop). At rest
