@@ -20,9 +20,9 @@
 // law is discontinuous there and the vehicle chatters about the middle (in the closed-loop
 // test of a hover between walls 1.4 m apart without a force: 0.08 m of swing with the
 // look-ahead below, 0.016 m with opposite_wall as well). With opposite_wall, a second query
-// from the mirror point p - (o - p) finds
-// o2, the nearest point on the far side; if it lies across the vehicle from o (n . n2 < -0.5),
-// both are taken as parallel walls normal to a = (n - n2) / |n - n2|. Each limits the speed
+// from the mirror point p - (o - p) finds o2, the nearest point on the far side; if it lies
+// across the vehicle from o (n . n2 < -0.5), both are taken as parallel walls normal to
+// a = (n - n2) / |n - n2|. Each limits the speed
 // towards it, v . a <= L(c) and -v . a <= L(c2) (L the limit above), and v . a is clamped
 // into [-L(c2), L(c)]; when that interval is empty (both walls inside the soft margin push
 // harder than the passage allows), v . a is set to its middle, (L(c) - L(c2)) / 2: zero
