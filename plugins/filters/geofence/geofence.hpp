@@ -22,13 +22,12 @@
 // look-ahead below, 0.016 m with opposite_wall as well). With opposite_wall, a second query
 // from the mirror point p - (o - p) finds o2, the nearest point on the far side; if it lies
 // across the vehicle from o (n . n2 < -0.5), both are taken as parallel walls normal to
-// a = (n - n2) / |n - n2|. Each limits the speed
-// towards it, v . a <= L(c) and -v . a <= L(c2) (L the limit above), and v . a is clamped
-// into [-L(c2), L(c)]; when that interval is empty (both walls inside the soft margin push
-// harder than the passage allows), v . a is set to its middle, (L(c) - L(c2)) / 2: zero
-// halfway between the walls and growing towards the middle on either side, a spring instead
-// of a switch. With no opposite point (or one far away, whose bound does not bind) this is
-// the law above along a.
+// a = (n - n2) / |n - n2|. Each limits the speed towards it, v . a <= L(c) and
+// -v . a <= L(c2) (L the limit above), and v . a is clamped into [-L(c2), L(c)]; when that
+// interval is empty (both walls inside the soft margin push harder than the passage allows),
+// v . a is set to its middle, (L(c) - L(c2)) / 2: zero halfway between the walls and growing
+// towards the middle on either side, a spring instead of a switch. With no opposite point
+// (or one far away, whose bound does not bind) this is the law above along a.
 //
 // Look-ahead (lookahead_s > 0, off by default; session 32). The plant lags its command, so a
 // law of the position alone is underdamped: pushed out at the soft margin, the vehicle is
