@@ -529,10 +529,7 @@ struct PassageStats {
 };
 PassageStats hover_in_passage(const filters::Geofence::Params& gp, double force_n) {
   constexpr double kHalf = 0.7;
-  std::vector<double> pts = Cloud::wall_x(-kHalf, 0, 1.5, 3.0, 0.1).points();
-  const std::vector<double> far = Cloud::wall_x(kHalf, 0, 1.5, 3.0, 0.1).points();
-  pts.insert(pts.end(), far.begin(), far.end());
-  const Cloud cloud(std::move(pts));
+  const Cloud cloud = Cloud::passage_x(kHalf, 0, 1.5, 3.0, 0.1);
   plugins::Quadrotor16Model::Params qp;
   qp.gain_v_i = 0.3;
   qp.gain_vz_i = 1.5;

@@ -66,6 +66,14 @@ class Cloud {
     return Cloud(std::move(p));
   }
 
+  // A passage: the patches x = -w and x = +w (as wall_x), the -w one first.
+  static Cloud passage_x(double w, double y0, double z0, double half, double spacing) {
+    std::vector<double> p = wall_x(-w, y0, z0, half, spacing).points();
+    const std::vector<double> q = wall_x(w, y0, z0, half, spacing).points();
+    p.insert(p.end(), q.begin(), q.end());
+    return Cloud(std::move(p));
+  }
+
   double nearest(const double* q, size_t* idx) const {
     double best = INFINITY;
     size_t bi = 0;

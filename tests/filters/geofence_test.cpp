@@ -72,12 +72,7 @@ TEST(Geofence, ContinuousAcrossTheSoftMargin) {
 
 // A passage: walls x = -w and x = +w (patches 6 m square, points every 5 cm); the vehicle
 // at (x, 0, 0), r = 0.25.
-Cloud passage(double w) {
-  std::vector<double> p = Cloud::wall_x(-w, 0, 0, 3.0, 0.05).points();
-  const std::vector<double> q = Cloud::wall_x(w, 0, 0, 3.0, 0.05).points();
-  p.insert(p.end(), q.begin(), q.end());
-  return Cloud(std::move(p));
-}
+Cloud passage(double w) { return Cloud::passage_x(w, 0, 0, 3.0, 0.05); }
 
 cavern_filter_output run_at(const Geofence& g, const Cloud& cloud, double x0, const double* v_in) {
   double x[6] = {x0, 0, 0, 0, 0, 0};

@@ -207,8 +207,9 @@ class Geofence {
     const double* x = in.x_hat;
     double ahead[3];
     double c_here = NAN;
+    bool found = false;  // idx already holds the nearest point to x
     if (p_.lookahead_s > 0 && vehicle_) {
-      const double d0 = obs->nearest(obs->ctx, in.x_hat, nullptr);
+      const double d0 = obs->nearest(obs->ctx, in.x_hat, &idx);
       c_here = d0 - r_;
       const cavern_kinematics k = vehicle_->kinematics(in.x_hat);
       double step[3], len = 0;
@@ -220,8 +221,9 @@ class Geofence {
       const double scale = len > 0.5 * d0 ? 0.5 * d0 / len : 1.0;
       for (int i = 0; i < 3; ++i) ahead[i] = in.x_hat[i] + scale * step[i];
       x = ahead;
+      found = len == 0;  // at rest the point ahead is p
     }
-    obs->nearest(obs->ctx, x, &idx);
+    if (!found) obs->nearest(obs->ctx, x, &idx);
     if (idx >= obs->count) return;
     const double* o = obs->points + 3 * idx;
     const double c = p_.opposite_wall && opposite_point(obs, x, o, &idx2)
