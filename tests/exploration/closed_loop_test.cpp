@@ -2,6 +2,7 @@
 // worlds scanned analytically; it must cover the free space and report done.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdio>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -41,7 +42,21 @@ struct Harness {
   std::function<bool(double t, const Vec3&)> held;
   // called after each step that replanned, with the position the plan was made from
   std::function<void(const Explorer&, const Vec3&)> on_replan;
+  // > 0: the point's velocity follows v_des with this first-order lag (a vehicle's velocity
+  // loop), its rate of change at most max_accel (when > 0), instead of being v_des; the
+  // explorer is given that velocity
+  double lag_s = 0, max_accel = 0;
+  // called after each step with the point's position and velocity
+  std::function<void(const Vec3&, const Vec3&)> on_step;
 };
+
+// One step of the harness's lagged velocity towards the command.
+Vec3 lagged(const Vec3& v, const Vec3& cmd, double dt, double lag_s, double max_accel) {
+  Vec3 dv = (dt / lag_s) * (cmd - v);
+  const double n = norm(dv);
+  if (max_accel > 0 && n > max_accel * dt) dv = (max_accel * dt / n) * dv;
+  return v + dv;
+}
 
 // The loop: a 10 Hz scan from the last scan's position to the current one, a 50 Hz step,
 // the point moved by v_des (unless the harness holds it), until done or t_max.
@@ -50,6 +65,7 @@ Outcome fly(Explorer& ex, const test::World& w, Vec3 pos, double t_max, const Ha
   double yaw = 0;
   Outcome o;
   Vec3 last_scan_pos = pos;
+  Vec3 vel{0, 0, 0};
   size_t replans = 0;
   for (int i = 0; i * dt < t_max; ++i) {
     const double t = i * dt;
@@ -61,7 +77,7 @@ Outcome fly(Explorer& ex, const test::World& w, Vec3 pos, double t_max, const Ha
       sc = scan.scan();
       last_scan_pos = pos;
     }
-    Command c = ex.step(t, pos, yaw, has_scan ? &sc : nullptr);
+    Command c = ex.step(t, pos, yaw, has_scan ? &sc : nullptr, vel);
     if (c.done) {
       o.t_done = t;
       break;
@@ -72,12 +88,17 @@ Outcome fly(Explorer& ex, const test::World& w, Vec3 pos, double t_max, const Ha
     }
     const double sp = std::sqrt(c.v[0] * c.v[0] + c.v[1] * c.v[1] + c.v[2] * c.v[2]);
     o.max_speed = std::max(o.max_speed, sp);
+    vel = h.lag_s > 0 ? lagged(vel, {c.v[0], c.v[1], c.v[2]}, dt, h.lag_s, h.max_accel)
+                      : Vec3{c.v[0], c.v[1], c.v[2]};
     Vec3 next = pos;
-    for (int a = 0; a < 3; ++a) next[a] += c.v[a] * dt;
+    for (int a = 0; a < 3; ++a) next[a] += vel[a] * dt;
     if (!h.held || !h.held(t, next)) {
       o.flown_m += dist(pos, next);
       pos = next;
+    } else {
+      vel = {0, 0, 0};
     }
+    if (h.on_step) h.on_step(pos, vel);
     yaw += c.v[3] * dt;
     double clr = w.inside(pos) ? w.clearance(pos) : -1.0;
     if (clr >= 0 && clr < 0.3) clr = exact_clearance(w, pos);
@@ -778,6 +799,58 @@ TEST(ClosedLoop, GainRankingCoversAndIsDone) {
     EXPECT_GT(r.t_done, 0) << "never reported done";
     EXPECT_GE(r.coverage, 0.99);
   }
+}
+
+// The stop-ray limit (stop_ray_decel_mps2) against a velocity loop's lag: a 30 m corridor
+// that turns left at its end, the point's velocity lagging v_des by 0.3 s at up to 4 m/s^2,
+// the cave's 2.5 gains (5 m/s on the straight). At every step the point's own stop (v_des = 0
+// from there, simulated) is compared with the free run to the true wall along its velocity.
+// Without the limit the point enters the turn so fast that its stop would end beyond the
+// outer wall; with it (3 m/s^2 planned, below what the point can do), every stop ends inside.
+TEST(ClosedLoop, StopRayLimitKeepsAStopInsideAtATurnTakenWithLag) {
+  const test::World w{{test::Box{{0, 0, 0}, {30, 3, 3}}, test::Box{{27, 0, 0}, {30, 15, 3}}}};
+  const double dt = 0.02, lag = 0.3, accel = 4.0;
+  auto stop_m = [&](Vec3 v) {
+    double s = 0;
+    while (norm(v) > 0.05) {
+      v = lagged(v, {0, 0, 0}, dt, lag, accel);
+      s += norm(v) * dt;
+    }
+    return s;
+  };
+  auto run = [&](double decel) {
+    ExplorerParams p;
+    p.approach_gain = 2.5;
+    p.carrot_gain = 2.5;
+    p.stop_ray_decel_mps2 = decel;
+    Explorer ex(p);
+    Harness h;
+    h.lag_s = lag;
+    h.max_accel = accel;
+    double worst = -1e9, vmax = 0;
+    h.on_step = [&](const Vec3& q, const Vec3& v) {
+      const double s = norm(v);
+      if (s < 0.5 || !w.inside(q)) return;
+      vmax = std::max(vmax, s);
+      const Vec3 u = (1 / s) * v;
+      double run_m = 0;
+      while (run_m < 40 && w.inside(q + (run_m + 0.01) * u)) run_m += 0.01;
+      worst = std::max(worst, stop_m(v) - run_m);
+    };
+    const Outcome o = fly(ex, w, {1.5, 1.5, 1.5}, 40, h);
+    std::printf("stop_ray_decel %.1f: worst stop beyond the wall %+.3f m, max speed %.2f, "
+                "coverage %.3f, done at %.1f s, min clearance %.3f, capped steps %s\n",
+                decel, worst, vmax, o.coverage, o.t_done, o.min_clearance,
+                o.diagnostics["planning"]["stop_ray_capped_steps"].dump().c_str());
+    return std::array<double, 4>{worst, vmax, o.coverage, o.min_clearance};
+  };
+  const auto off = run(0), on = run(3);
+  EXPECT_GT(off[1], 4.5);  // the straight is flown at speed
+  EXPECT_GT(off[0], 0.2);  // a stop from there would cross the outer wall
+  EXPECT_LT(off[3], 0.0);  // and the point does leave the corridor at the turn
+  EXPECT_LT(on[0], 0.0);   // with the limit, no stop would
+  EXPECT_GT(on[3], 0.25);  // the point keeps off the walls
+  EXPECT_GE(on[2], 0.9);   // and the corridor is still covered
 }
 
 }  // namespace

@@ -268,6 +268,45 @@ TEST(ViewGain, CountsUnknownCellsUpToTheFirstWall) {
   EXPECT_EQ(view_gain(ceiling, from, 5.0), 1u);
 }
 
+// free_run: the ray ends at the last sample before the first cell that is not known free,
+// occupied or unknown alike; the start cell is not looked at.
+TEST(StopRay, FreeRunEndsBeforeTheFirstCellNotKnownFree) {
+  const Vec3 from{0.15, 0.1, 0.1};  // in cell (0, 0, 0); samples at x = 0.25, 0.35, ...
+  const Vec3 ex{1, 0, 0};
+  HashGrid g(0.2);
+  for (int x = 1; x < 25; ++x) g.set({x, 0, 0}, CellState::Free);  // free to x = 5 m
+  // unknown from 5 m on: the sample at x = 5.05 m (s = 4.9) is the first in cell 25
+  EXPECT_NEAR(free_run(g, from, ex, 10.0), 4.8, 1e-9);
+  EXPECT_NEAR(free_run(g, from, ex, 3.0), 3.0, 1e-9);  // nothing within the range
+  g.set({25, 0, 0}, CellState::Occupied);
+  EXPECT_NEAR(free_run(g, from, ex, 10.0), 4.8, 1e-9);
+  g.set({12, 0, 0}, CellState::Unknown);  // a cell never seen half way counts as much as a wall
+  EXPECT_NEAR(free_run(g, from, ex, 10.0), 2.2, 1e-9);
+  EXPECT_NEAR(free_run(g, from, {-1, 0, 0}, 10.0), 0.1, 1e-9);  // unknown right behind
+  // the start cell's own state does not count
+  g.set({0, 0, 0}, CellState::Occupied);
+  EXPECT_NEAR(free_run(g, from, ex, 10.0), 2.2, 1e-9);
+  // along a diagonal the first cell off the free row ends it
+  const double d = free_run(g, from, (1 / std::sqrt(2.0)) * Vec3{1, 1, 0}, 10.0);
+  EXPECT_LT(d, 0.2);
+}
+
+// stop_speed_cap: v lag + v^2 / (2 a) = d exactly, 0 at and below d = 0, increasing in d and
+// decreasing in the lag.
+TEST(StopRay, SpeedCapStopsWithinTheDistance) {
+  EXPECT_EQ(stop_speed_cap(0, 3, 0.3), 0);
+  EXPECT_EQ(stop_speed_cap(-1, 3, 0.3), 0);
+  EXPECT_NEAR(stop_speed_cap(6, 3, 0), 6.0, 1e-12);  // v^2 / 6 = 6
+  double last = 0;
+  for (double d = 0.1; d < 20; d += 0.1) {
+    const double v = stop_speed_cap(d, 3, 0.3);
+    EXPECT_NEAR(v * 0.3 + v * v / 6, d, 1e-9);
+    EXPECT_GT(v, last);
+    EXPECT_LT(v, stop_speed_cap(d, 3, 0.1));
+    last = v;
+  }
+}
+
 TEST(AStar, ShortestPathInAMaze) {
   Maze mz(10, 10, kMaze);
   const AStarParams p = maze_params();

@@ -116,6 +116,26 @@ size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m) {
   return static_cast<size_t>(std::unique(seen.begin(), seen.end()) - seen.begin());
 }
 
+double free_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double range_m) {
+  const double step = 0.5 * q.resolution();
+  const uint64_t start = pack(q.key(from));
+  uint64_t last = start;
+  for (double s = step; s <= range_m; s += step) {
+    const GridKey k = q.key(from + s * dir);
+    const uint64_t pk = pack(k);
+    if (pk == last) continue;
+    last = pk;
+    if (q.state(k) != CellState::Free) return s - step;  // the last sample in free space
+  }
+  return range_m;
+}
+
+double stop_speed_cap(double distance_m, double decel_mps2, double lag_s) {
+  if (distance_m <= 0) return 0;
+  // the positive root of v^2 / (2 a) + lag v - d = 0
+  return decel_mps2 * (std::sqrt(lag_s * lag_s + 2.0 * distance_m / decel_mps2) - lag_s);
+}
+
 bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   const double c0 = thread_cpu_s();
   const size_t e0 = astar_expansions_;
@@ -413,7 +433,8 @@ std::unordered_set<uint64_t> Explorer::no_go_cells(const Vec3& pos) const {
   return cells;
 }
 
-Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan* scan) {
+Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan* scan,
+                       const Vec3& vel) {
   Command cmd;
   if (has_path_ && target_resolved_) resolved_flight_s_ += t - now_;
   now_ = t;
@@ -500,6 +521,22 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
                                        tracker_.bend_speed_limit(p_.max_lateral_accel_mps2,
                                                                  p_.max_decel_mps2, horizon)));
     }
+    const double vn = norm(vel);
+    if (p_.stop_ray_decel_mps2 > 0 && vn > 1e-3) {
+      // look as far as a stop from the speed cap takes, plus the buffer
+      const double a = p_.stop_ray_decel_mps2, lag = p_.stop_ray_lag_s;
+      const double range = p_.max_speed_mps * (lag + p_.max_speed_mps / (2 * a)) +
+                           p_.stop_ray_buffer_m + map_->resolution();
+      const double run = free_run(*map_, pos, (1.0 / vn) * vel, range);
+      if (run < range) {
+        const double cap =
+            std::max(p_.min_speed_mps, stop_speed_cap(run - p_.stop_ray_buffer_m, a, lag));
+        if (cap < speed) {
+          speed = cap;
+          ++stop_ray_capped_;
+        }
+      }
+    }
     for (int a = 0; a < 3; ++a) cmd.v[a] = speed * d[a] / dn;
   }
   if (p_.yaw_to_heading && std::hypot(cmd.v[0], cmd.v[1]) > 0.3) {
@@ -546,6 +583,7 @@ std::string Explorer::diagnostics_json() const {
            {"astar_calls", astar_calls_},
            {"astar_expansions", astar_expansions_},
            {"gain_evals", gain_evals_},
+           {"stop_ray_capped_steps", stop_ray_capped_},
            {"deferring_replans", deferring_replans_},
            {"deferred_taken", deferred_taken_},
            {"tour_changed_first", tour_changed_first_}}}};

@@ -55,6 +55,14 @@ struct ExplorerParams {
   double carrot_gain = 1.5;    // 1/s: speed <= gain * distance to the carrot + min_speed_mps
   double max_lateral_accel_mps2 = 0;  // > 0: slow down ahead of bends (spline.hpp)
   double max_decel_mps2 = 3.0;        // deceleration assumed by that limit
+  // Stop-ray limit (session 33; stop_ray_decel_mps2 0 = off): the speed is also at most
+  // stop_speed_cap(free_run(map, pos, velocity direction) - stop_ray_buffer_m, decel, lag), so
+  // that a stop straight on from the velocity flown ends in space the map knows to be free.
+  // The bend limit looks at the spline; this looks where the vehicle is actually going, which
+  // at a turn taken at speed is the outer wall (or space not yet seen).
+  double stop_ray_decel_mps2 = 0;
+  double stop_ray_lag_s = 0.3;
+  double stop_ray_buffer_m = 0.7;
   double min_speed_mps = 0.5;
   double replan_period_s = 10.0;
   double replan_near_end_m = 1.0;
@@ -179,6 +187,15 @@ bool path_blocked(const OccupancyQuery& q, const std::vector<SplineSample>& samp
 // 32 azimuths at -10, 0 and +10 deg of elevation, sampled every half cell.
 size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m);
 
+// The distance along the unit vector `dir` from `from` to the first cell, sampled every half
+// cell, that is not free (occupied or unknown), or range_m if there is none within it. The
+// cell holding `from` is not looked at (the vehicle is where it is).
+double free_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double range_m);
+
+// The largest speed v >= 0 with v * lag_s + v^2 / (2 decel) <= distance_m (0 when distance_m
+// <= 0): a stop from v, decelerating at decel after lag_s, stays within distance_m.
+double stop_speed_cap(double distance_m, double decel_mps2, double lag_s);
+
 struct Command {
   double v[4] = {0, 0, 0, 0};
   bool done = false;
@@ -189,7 +206,9 @@ class Explorer {
   explicit Explorer(const ExplorerParams& p);
   ~Explorer();
 
-  Command step(double t, const Vec3& pos, double yaw, const cavern_scan* scan);
+  // vel: the estimate's velocity (used by the stop-ray limit only)
+  Command step(double t, const Vec3& pos, double yaw, const cavern_scan* scan,
+               const Vec3& vel = {0, 0, 0});
 
   const OctoMapper& map() const { return *map_; }
   OctoMapper& map() { return *map_; }
@@ -276,6 +295,7 @@ class Explorer {
   double frontier_cpu_s_ = 0;
   size_t astar_calls_ = 0, astar_expansions_ = 0;
   size_t gain_evals_ = 0;  // view_gain calls (gain_weight)
+  size_t stop_ray_capped_ = 0;  // steps at which the stop-ray limit set the speed
   // defer_cluster_size: replans that put some cluster behind the others, and targets taken
   // from the deferred ones (nothing else left)
   size_t deferring_replans_ = 0, deferred_taken_ = 0, tour_changed_first_ = 0;

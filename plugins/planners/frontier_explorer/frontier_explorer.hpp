@@ -51,6 +51,14 @@
 //                                sample within a stopping distance (from max_speed_mps) plus
 //                                carrot_distance_m ahead (spline.hpp: bend_speed_limit)
 //   max_decel_mps2        [m/s^2] > 0, default 3
+//   stop_ray_decel_mps2   [m/s^2] >= 0, default 0 (off): when > 0, the speed is also at most
+//                                the v with v * stop_ray_lag_s + v^2 / (2 stop_ray_decel_mps2)
+//                                = (the free run along the estimate's velocity, up to the
+//                                first map cell that is not known free) - stop_ray_buffer_m:
+//                                a stop straight on ends in space the map knows to be free
+//                                (explorer.hpp: free_run, stop_speed_cap)
+//   stop_ray_lag_s        [s]    >= 0, default 0.3
+//   stop_ray_buffer_m     [m]    >= 0, default 0.7
 //   min_speed_mps         [m/s]  >= 0, default 0.5
 //   replan_period_s       [s]    > 0, default 10
 //   replan_near_end_m     [m]    >= 0, default 1
@@ -200,6 +208,9 @@ class FrontierExplorer {
     double carrot_gain = 1.5;
     double max_lateral_accel_mps2 = 0;
     double max_decel_mps2 = 3.0;
+    double stop_ray_decel_mps2 = 0;
+    double stop_ray_lag_s = 0.3;
+    double stop_ray_buffer_m = 0.7;
     double min_speed_mps = 0.5;
     double replan_period_s = 10.0;
     double replan_near_end_m = 1.0;

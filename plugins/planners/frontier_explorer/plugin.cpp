@@ -37,6 +37,15 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                "slow down ahead of bends to this lateral acceleration (0 = off)", non_negative()),
         number("max_decel_mps2", &P::max_decel_mps2, "m/s^2",
                "deceleration assumed when slowing down ahead of bends", positive()),
+        number("stop_ray_decel_mps2", &P::stop_ray_decel_mps2, "m/s^2",
+               "cap the speed so that a stop along the velocity at this deceleration (after "
+               "stop_ray_lag_s) ends stop_ray_buffer_m before the first map cell on that ray "
+               "that is not known free (0 = off)",
+               non_negative()),
+        number("stop_ray_lag_s", &P::stop_ray_lag_s, "s",
+               "response lag assumed before that stop decelerates", non_negative()),
+        number("stop_ray_buffer_m", &P::stop_ray_buffer_m, "m",
+               "distance that stop keeps from the first cell not known free", non_negative()),
         number("min_speed_mps", &P::min_speed_mps, "m/s", "speed floor while tracking",
                non_negative()),
         number("replan_period_s", &P::replan_period_s, "s", "replan when the path is older",
@@ -181,6 +190,9 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.carrot_gain = p.carrot_gain;
   e.max_lateral_accel_mps2 = p.max_lateral_accel_mps2;
   e.max_decel_mps2 = p.max_decel_mps2;
+  e.stop_ray_decel_mps2 = p.stop_ray_decel_mps2;
+  e.stop_ray_lag_s = p.stop_ray_lag_s;
+  e.stop_ray_buffer_m = p.stop_ray_buffer_m;
   e.min_speed_mps = p.min_speed_mps;
   e.replan_period_s = p.replan_period_s;
   e.replan_near_end_m = p.replan_near_end_m;
@@ -239,7 +251,8 @@ FrontierExplorer::~FrontierExplorer() = default;
 void FrontierExplorer::plan(const cavern_planner_input& in, cavern_planner_output& out) {
   const auto& s = in.state;
   explore::Command c =
-      ex_->step(in.t, {s.position[0], s.position[1], s.position[2]}, s.rpy[2], in.new_scan);
+      ex_->step(in.t, {s.position[0], s.position[1], s.position[2]}, s.rpy[2], in.new_scan,
+                {s.velocity[0], s.velocity[1], s.velocity[2]});
   for (int i = 0; i < 4; ++i) out.v_des[i] = c.v[i];
   out.done = c.done ? 1 : 0;
 }
