@@ -838,10 +838,11 @@ TEST(ClosedLoop, StopRayLimitKeepsAStopInsideAtATurnTakenWithLag) {
       worst = std::max(worst, stop_m(v) - run_m);
     };
     const Outcome o = fly(ex, w, {1.5, 1.5, 1.5}, 40, h);
-    std::printf("stop_ray_decel %.1f: worst stop beyond the wall %+.3f m, max speed %.2f, "
-                "coverage %.3f, done at %.1f s, min clearance %.3f, capped steps %s\n",
-                decel, worst, vmax, o.coverage, o.t_done, o.min_clearance,
-                o.diagnostics["planning"]["stop_ray_capped_steps"].dump().c_str());
+    std::printf(
+        "stop_ray_decel %.1f: worst stop beyond the wall %+.3f m, max speed %.2f, "
+        "coverage %.3f, done at %.1f s, min clearance %.3f, capped steps %s\n",
+        decel, worst, vmax, o.coverage, o.t_done, o.min_clearance,
+        o.diagnostics["planning"]["stop_ray_capped_steps"].dump().c_str());
     return std::array<double, 4>{worst, vmax, o.coverage, o.min_clearance};
   };
   const auto off = run(0), on = run(3);
