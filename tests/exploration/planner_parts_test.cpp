@@ -291,6 +291,55 @@ TEST(StopRay, FreeRunEndsBeforeTheFirstCellNotKnownFree) {
   EXPECT_LT(d, 0.2);
 }
 
+// A cloud of points with a brute-force nearest(), as the host's obstacle index answers it.
+struct PointCloud {
+  std::vector<double> xyz;
+  cavern_obstacles view() {
+    cavern_obstacles o{};
+    o.ctx = this;
+    o.count = xyz.size() / 3;
+    o.points = xyz.data();
+    o.nearest = [](void* ctx, const double* p, size_t* index) {
+      const auto& c = static_cast<PointCloud*>(ctx)->xyz;
+      double best = std::numeric_limits<double>::infinity();
+      for (size_t i = 0; i + 2 < c.size(); i += 3) {
+        const double d = std::hypot(c[i] - p[0], c[i + 1] - p[1], c[i + 2] - p[2]);
+        if (d < best) {
+          best = d;
+          if (index) *index = i / 3;
+        }
+      }
+      return best;
+    };
+    return o;
+  }
+};
+
+// cloud_run: the ray stops where it comes within the radius of a point, wherever that point
+// is beside the ray, and a vehicle already inside the radius may go on as long as it comes
+// no closer.
+TEST(StopRay, CloudRunStopsWhereTheRayComesWithinTheRadius) {
+  const Vec3 ex{1, 0, 0};
+  PointCloud pc;
+  cavern_obstacles empty = pc.view();
+  EXPECT_EQ(cloud_run(empty, {0, 0, 0}, ex, 0.45, 8.0), 8.0);
+  pc.xyz = {5, 0.3, 0};  // 0.3 m beside the line at x = 5: within 0.45 from x = 5 - 0.335
+  cavern_obstacles c = pc.view();
+  const double s = cloud_run(c, {0, 0, 0}, ex, 0.45, 8.0);
+  EXPECT_LE(s, 5 - std::sqrt(0.45 * 0.45 - 0.09));        // never past the first such point
+  EXPECT_GE(s, 5 - std::sqrt(0.45 * 0.45 - 0.09) - 0.1);  // and within a step of it
+  EXPECT_EQ(cloud_run(c, {0, 0, 0}, {-1, 0, 0}, 0.45, 8.0), 8.0);  // away from it: free
+  EXPECT_EQ(cloud_run(c, {0, 0, 0}, ex, 0.25, 8.0), 8.0);          // a radius under 0.3 m passes
+  EXPECT_EQ(cloud_run(c, {0, 0, 0}, ex, 0.45, 4.0), 4.0);          // beyond the range
+  // a wall 0.35 m to the side along the whole ray: flying along it is free, towards it is not
+  pc.xyz.clear();
+  for (int i = -20; i <= 100; ++i) pc.xyz.insert(pc.xyz.end(), {0.1 * i, 0.35, 0});
+  c = pc.view();
+  EXPECT_EQ(cloud_run(c, {0, 0, 0}, ex, 0.45, 8.0), 8.0);
+  const Vec3 slant{std::cos(0.2), std::sin(0.2), 0};  // 11 deg towards the wall
+  EXPECT_LT(cloud_run(c, {0, 0, 0}, slant, 0.45, 8.0), 0.5);
+}
+
 // stop_speed_cap: v lag + v^2 / (2 a) = d exactly, 0 at and below d = 0, increasing in d and
 // decreasing in the lag.
 TEST(StopRay, SpeedCapStopsWithinTheDistance) {

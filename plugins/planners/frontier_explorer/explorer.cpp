@@ -130,6 +130,27 @@ double free_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, doub
   return range_m;
 }
 
+double cloud_run(const cavern_obstacles& cloud, const Vec3& from, const Vec3& dir, double radius_m,
+                 double range_m, double min_step_m) {
+  if (cloud.count == 0 || !cloud.nearest) return range_m;
+  auto clearance = [&](double s) {
+    const Vec3 q = from + s * dir;
+    return cloud.nearest(cloud.ctx, q.data(), nullptr);
+  };
+  // a vehicle already within radius_m may go on as long as it comes no closer
+  const double limit = std::min(radius_m, clearance(0) - kCloudRunTolerance);
+  // sphere tracing: no point of the ray within c - limit of a sample at clearance c is blocked,
+  // so `safe` (the last sample plus that) is a lower bound on the first blocked point
+  double s = 0, safe = 0;
+  while (s < range_m) {
+    const double c = clearance(s);
+    if (c < limit) return std::min(safe, range_m);
+    safe = s + (c - limit);
+    s += std::max(c - limit, min_step_m);
+  }
+  return range_m;
+}
+
 double stop_speed_cap(double distance_m, double decel_mps2, double lag_s) {
   if (distance_m <= 0) return 0;
   // the positive root of v^2 / (2 a) + lag v - d = 0
@@ -434,7 +455,7 @@ std::unordered_set<uint64_t> Explorer::no_go_cells(const Vec3& pos) const {
 }
 
 Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan* scan,
-                       const Vec3& vel) {
+                       const Vec3& vel, const cavern_obstacles* cloud) {
   Command cmd;
   if (has_path_ && target_resolved_) resolved_flight_s_ += t - now_;
   now_ = t;
@@ -525,10 +546,13 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     if (p_.stop_ray_decel_mps2 > 0 && vn > 1e-3) {
       // look as far as a stop from the speed cap takes, plus the buffer
       const double a = p_.stop_ray_decel_mps2, lag = p_.stop_ray_lag_s;
+      const double r = p_.stop_ray_radius_m;
       const double range = p_.max_speed_mps * (lag + p_.max_speed_mps / (2 * a)) +
-                           p_.stop_ray_buffer_m + map_->resolution();
-      const double run = free_run(*map_, pos, (1.0 / vn) * vel, range);
-      if (run < range) {
+                           p_.stop_ray_buffer_m + r + map_->resolution();
+      const Vec3 u = (1.0 / vn) * vel;
+      double run = free_run(*map_, pos, u, range) - r;
+      if (cloud && r > 0) run = std::min(run, cloud_run(*cloud, pos, u, r, range));
+      if (run < range - r) {
         const double cap =
             std::max(p_.min_speed_mps, stop_speed_cap(run - p_.stop_ray_buffer_m, a, lag));
         if (cap < speed) {

@@ -56,13 +56,16 @@ struct ExplorerParams {
   double max_lateral_accel_mps2 = 0;  // > 0: slow down ahead of bends (spline.hpp)
   double max_decel_mps2 = 3.0;        // deceleration assumed by that limit
   // Stop-ray limit (session 33; stop_ray_decel_mps2 0 = off): the speed is also at most
-  // stop_speed_cap(free_run(map, pos, velocity direction) - stop_ray_buffer_m, decel, lag), so
-  // that a stop straight on from the velocity flown ends in space the map knows to be free.
-  // The bend limit looks at the spline; this looks where the vehicle is actually going, which
-  // at a turn taken at speed is the outer wall (or space not yet seen).
+  // stop_speed_cap(run - stop_ray_buffer_m, decel, lag), where run = the least of
+  // free_run(map, pos, velocity direction) - stop_ray_radius_m and (with a cloud and a radius
+  // > 0) cloud_run(cloud, pos, velocity direction, stop_ray_radius_m): a stop straight on
+  // from the velocity flown ends in space the map knows to be free and keeps the radius from
+  // the sensed cloud. The bend limit looks at the spline; this looks where the vehicle is
+  // actually going, which at a turn taken at speed is the outer wall (or space not yet seen).
   double stop_ray_decel_mps2 = 0;
   double stop_ray_lag_s = 0.3;
-  double stop_ray_buffer_m = 0.7;
+  double stop_ray_buffer_m = 0.25;
+  double stop_ray_radius_m = 0.45;  // the collision radius plus the filter's hard margin
   double min_speed_mps = 0.5;
   double replan_period_s = 10.0;
   double replan_near_end_m = 1.0;
@@ -192,6 +195,16 @@ size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m);
 // cell holding `from` is not looked at (the vehicle is where it is).
 double free_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double range_m);
 
+// The distance along the unit vector `dir` from `from` to the first point closer to the cloud
+// than radius_m, or than the clearance at `from` less kCloudRunTolerance if that is less (a
+// vehicle already that close may go on as long as it comes no closer); range_m if there is
+// none within it or the cloud is empty. Sphere tracing, sampled at least every min_step_m: the
+// answer is a lower bound, within min_step_m of the first such point when the ray stays
+// blocked that long.
+inline constexpr double kCloudRunTolerance = 0.05;
+double cloud_run(const cavern_obstacles& cloud, const Vec3& from, const Vec3& dir, double radius_m,
+                 double range_m, double min_step_m = 0.1);
+
 // The largest speed v >= 0 with v * lag_s + v^2 / (2 decel) <= distance_m (0 when distance_m
 // <= 0): a stop from v, decelerating at decel after lag_s, stays within distance_m.
 double stop_speed_cap(double distance_m, double decel_mps2, double lag_s);
@@ -206,9 +219,9 @@ class Explorer {
   explicit Explorer(const ExplorerParams& p);
   ~Explorer();
 
-  // vel: the estimate's velocity (used by the stop-ray limit only)
+  // vel: the estimate's velocity, cloud: the sensed cloud (used by the stop-ray limit only)
   Command step(double t, const Vec3& pos, double yaw, const cavern_scan* scan,
-               const Vec3& vel = {0, 0, 0});
+               const Vec3& vel = {0, 0, 0}, const cavern_obstacles* cloud = nullptr);
 
   const OctoMapper& map() const { return *map_; }
   OctoMapper& map() { return *map_; }

@@ -53,12 +53,16 @@
 //   max_decel_mps2        [m/s^2] > 0, default 3
 //   stop_ray_decel_mps2   [m/s^2] >= 0, default 0 (off): when > 0, the speed is also at most
 //                                the v with v * stop_ray_lag_s + v^2 / (2 stop_ray_decel_mps2)
-//                                = (the free run along the estimate's velocity, up to the
-//                                first map cell that is not known free) - stop_ray_buffer_m:
-//                                a stop straight on ends in space the map knows to be free
-//                                (explorer.hpp: free_run, stop_speed_cap)
+//                                = run - stop_ray_buffer_m, run along the estimate's velocity
+//                                being the least of the free run to the first map cell that
+//                                is not known free less stop_ray_radius_m, and the run to the
+//                                first point within stop_ray_radius_m of the sensed cloud: a
+//                                stop straight on ends in space the map knows to be free and
+//                                off the cloud (explorer.hpp: free_run, cloud_run,
+//                                stop_speed_cap)
 //   stop_ray_lag_s        [s]    >= 0, default 0.3
-//   stop_ray_buffer_m     [m]    >= 0, default 0.7
+//   stop_ray_buffer_m     [m]    >= 0, default 0.25
+//   stop_ray_radius_m     [m]    >= 0, default 0.45 (0: the map ray alone, no radius)
 //   min_speed_mps         [m/s]  >= 0, default 0.5
 //   replan_period_s       [s]    > 0, default 10
 //   replan_near_end_m     [m]    >= 0, default 1
@@ -210,7 +214,8 @@ class FrontierExplorer {
     double max_decel_mps2 = 3.0;
     double stop_ray_decel_mps2 = 0;
     double stop_ray_lag_s = 0.3;
-    double stop_ray_buffer_m = 0.7;
+    double stop_ray_buffer_m = 0.25;
+    double stop_ray_radius_m = 0.45;
     double min_speed_mps = 0.5;
     double replan_period_s = 10.0;
     double replan_near_end_m = 1.0;

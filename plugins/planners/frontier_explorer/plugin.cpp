@@ -39,13 +39,16 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                "deceleration assumed when slowing down ahead of bends", positive()),
         number("stop_ray_decel_mps2", &P::stop_ray_decel_mps2, "m/s^2",
                "cap the speed so that a stop along the velocity at this deceleration (after "
-               "stop_ray_lag_s) ends stop_ray_buffer_m before the first map cell on that ray "
-               "that is not known free (0 = off)",
+               "stop_ray_lag_s) ends stop_ray_buffer_m before the ray comes within "
+               "stop_ray_radius_m of the sensed cloud or of the first map cell that is not "
+               "known free (0 = off)",
                non_negative()),
         number("stop_ray_lag_s", &P::stop_ray_lag_s, "s",
                "response lag assumed before that stop decelerates", non_negative()),
         number("stop_ray_buffer_m", &P::stop_ray_buffer_m, "m",
-               "distance that stop keeps from the first cell not known free", non_negative()),
+               "distance that stop keeps beyond the radius", non_negative()),
+        number("stop_ray_radius_m", &P::stop_ray_radius_m, "m",
+               "clearance the stop's ray keeps (0: the map ray alone)", non_negative()),
         number("min_speed_mps", &P::min_speed_mps, "m/s", "speed floor while tracking",
                non_negative()),
         number("replan_period_s", &P::replan_period_s, "s", "replan when the path is older",
@@ -193,6 +196,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.stop_ray_decel_mps2 = p.stop_ray_decel_mps2;
   e.stop_ray_lag_s = p.stop_ray_lag_s;
   e.stop_ray_buffer_m = p.stop_ray_buffer_m;
+  e.stop_ray_radius_m = p.stop_ray_radius_m;
   e.min_speed_mps = p.min_speed_mps;
   e.replan_period_s = p.replan_period_s;
   e.replan_near_end_m = p.replan_near_end_m;
