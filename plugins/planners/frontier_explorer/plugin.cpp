@@ -254,8 +254,9 @@ FrontierExplorer::~FrontierExplorer() = default;
 
 void FrontierExplorer::plan(const cavern_planner_input& in, cavern_planner_output& out) {
   const auto& s = in.state;
-  explore::Command c = ex_->step(in.t, {s.position[0], s.position[1], s.position[2]}, s.rpy[2],
-                                 in.new_scan, {s.velocity[0], s.velocity[1], s.velocity[2]});
+  explore::Command c =
+      ex_->step(in.t, {s.position[0], s.position[1], s.position[2]}, s.rpy[2], in.new_scan,
+                {s.velocity[0], s.velocity[1], s.velocity[2]}, in.obstacles);
   for (int i = 0; i < 4; ++i) out.v_des[i] = c.v[i];
   out.done = c.done ? 1 : 0;
 }
