@@ -52,12 +52,13 @@ std::vector<double> noisy_wall(const Cloud& wall, double sigma, int scan) {
 }
 
 // Flies from hover at (x0, 0, 1.5) under the command (vx_in, 0, 0) through the filter, with
-// force_x N along +x (towards the wall) until force_until and force_after N from then on.
+// force_x N along +x (towards the wall) until force_until and force_after N from then on
+// (until force_after_until, none after that).
 // With range_noise > 0 the wall is re-drawn every 0.1 s (noisy_wall).
 template <class Filter>
 RunStats fly(Filter& filter, QuadOwned& q, double seconds, double force_x = 0.0,
              double force_until = 1e9, double x0 = 0.0, double vx_in = 5.0,
-             double force_after = 0.0, double range_noise = 0.0) {
+             double force_after = 0.0, double range_noise = 0.0, double force_after_until = 1e9) {
   const Cloud wall = Cloud::wall_x(kWallX, 0, 1.5, 3.0, 0.15);
   std::optional<Cloud> noisy;
   const Cloud* cloud = &wall;
@@ -82,7 +83,9 @@ RunStats fly(Filter& filter, QuadOwned& q, double seconds, double force_x = 0.0,
       st.min_h_T = std::min(st.min_h_T, out.h_T);
       if (out.h_T < 0) ++st.ticks_negative;
     }
-    const double d[3] = {k * 0.01 < force_until ? force_x : force_after, 0, 0};
+    const double tk = k * 0.01;
+    const double d[3] = {tk < force_until ? force_x : tk < force_after_until ? force_after : 0.0,
+                         0, 0};
     plant.step(out.v_safe, d);
     const double c = kWallX - x[0] - kRadius;
     st.min_clearance = std::min(st.min_clearance, c);
@@ -500,6 +503,48 @@ TEST(ClosedLoop, ForceObserverBrakesEarlierUnderAPush) {
   EXPECT_FALSE(st[1].collided);
   EXPECT_GT(st[1].min_clearance, st[0].min_clearance + 0.1);
   EXPECT_GT(st[1].min_clearance, 0.1);
+}
+
+// push_candidate: the 1 N force turns towards the wall (for 1.5 s) while the 5 m/s dash is
+// braking, as in the paper cave (seed 1 at 1431.2 s, README). The observer's 0.5 s window lags
+// the turn, so its stop runs on into the wall; predicting every candidate under the force
+// box's corner along the velocity as well brakes early enough to stay off it, and at 2.0 s to
+// keep the whole hard margin (0.2 m: the filter lets the vehicle creep up to it).
+TEST(ClosedLoop, PushCandidateStaysOffTheWallWhenTheForceTurnsAlongTheStop) {
+  for (const double t_on : {1.8, 2.0, 2.2}) {
+    RunStats st[3];
+    for (int i = 0; i < 3; ++i) {
+      QuadOwned q;
+      StopHoverOwned bk;
+      filters::BackupParams p;
+      p.force_observer_s = i == 0 ? 0.0 : 0.5;
+      p.push_candidate = i == 2;
+      filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+      st[i] = fly(f, q, 6.0, 0.0, t_on, 0.0, 5.0, 1.0, 0.0, t_on + 1.5);
+    }
+    std::printf(
+        "1 N towards the wall from %.1f s: min clearance %.3f / %.3f / %.3f m (nominal / "
+        "observer / observer and push), max speed %.2f / %.2f / %.2f\n",
+        t_on, st[0].min_clearance, st[1].min_clearance, st[2].min_clearance, st[0].max_speed,
+        st[1].max_speed, st[2].max_speed);
+    EXPECT_TRUE(st[0].collided);
+    EXPECT_FALSE(st[2].collided);
+    EXPECT_GT(st[2].min_clearance, st[1].min_clearance + 0.1);
+    if (t_on == 2.0) {
+      EXPECT_TRUE(st[1].collided);
+      EXPECT_GT(st[2].min_clearance, 0.2 - 1e-3);
+    }
+  }
+}
+
+// push_candidate is for the nominal prediction only, like the observer.
+TEST(Backup, PushCandidateIsRejectedWithTheRobustFlow) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupParams p;
+  p.robust = true;
+  p.push_candidate = true;
+  EXPECT_THROW(filters::BackupFilter(p, quad_predictor(q, bk), kUnc, 0.01), ParamError);
 }
 
 TEST(ClosedLoop, PaperModeBarrierAtTicks) {

@@ -68,6 +68,9 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
                "min: the lower h_T of the predictions with and without the estimated force; "
                "estimate: the one with it only",
                {"min", "estimate"}),
+        boolean("push_candidate", &P::push_candidate,
+                "nominal only: also predict each candidate under the force box's corner along "
+                "the velocity and keep the lowest h_T"),
     };
     return tt;
   }();
@@ -120,6 +123,10 @@ void BackupFilter::init() {
   sampled_ = p_.robust && p_.tube == "sampled";
   observe_ = p_.force_observer_s > 0;
   observe_min_ = p_.force_observer_use == "min";
+  if (p_.push_candidate && p_.robust)
+    throw ParamError("/push_candidate: only for the nominal prediction (robust: false)");
+  if (p_.push_candidate && !pred_.position_rate_is_velocity())
+    throw ParamError("/push_candidate: the vehicle's position rate is not its velocity x[3..5]");
   if (observe_) {
     if (p_.robust)
       throw ParamError("/force_observer_s: only for the nominal prediction (robust: false)");
@@ -199,6 +206,44 @@ void BackupFilter::sampled_tube(const double* x_hat, const double* v_hold, doubl
 BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const double* v_hold,
                                                 double t_hold, const cavern_obstacles* obs,
                                                 bool exact_steps) {
+  Evaluation e = evaluate_observed(x_hat, v_hold, t_hold, obs, exact_steps);
+  double push[3];
+  if (!p_.push_candidate || !push_force(x_hat, push)) return e;
+  // the push lasts as long as the stop just predicted without it: until its velocity along
+  // the estimate's has fallen to kPushMinSpeed (held on, a constant force would drift every
+  // hover into the nearest wall)
+  const double speed = std::hypot(x_hat[3], x_hat[4], x_hat[5]);
+  const double u[3] = {x_hat[3] / speed, x_hat[4] / speed, x_hat[5] / speed};
+  const NominalTrajectory& nom = scratch_.nom;
+  size_t push_steps = nom.steps;
+  for (size_t k = 0; k < nom.steps; ++k) {
+    const double* xk = nom.state(k);
+    if (xk[3] * u[0] + xk[4] * u[1] + xk[5] * u[2] <= kPushMinSpeed) {
+      push_steps = k;
+      break;
+    }
+  }
+  const Evaluation ep =
+      evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, push, push_work_, push_steps);
+  if (ep.h_T < e.h_T) {
+    std::swap(scratch_, push_work_);
+    return ep;
+  }
+  return e;
+}
+
+bool BackupFilter::push_force(const double* x_hat, double* f) const {
+  const double v[3] = {x_hat[3], x_hat[4], x_hat[5]};
+  const double speed = std::hypot(v[0], v[1], v[2]);
+  if (!(speed >= kPushMinSpeed) || unc_.max_force_n <= 0) return false;
+  for (int a = 0; a < 3; ++a)
+    f[a] = std::fabs(v[a]) >= kPushMinShare * speed ? std::copysign(unc_.max_force_n, v[a]) : 0.0;
+  return true;
+}
+
+BackupFilter::Evaluation BackupFilter::evaluate_observed(const double* x_hat, const double* v_hold,
+                                                         double t_hold, const cavern_obstacles* obs,
+                                                         bool exact_steps) {
   const double* d = observe_ ? observer_.force() : nullptr;
   if (!d || (d[0] == 0 && d[1] == 0 && d[2] == 0))
     return evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, nullptr, scratch_);
@@ -218,11 +263,11 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
 BackupFilter::Evaluation BackupFilter::evaluate_once(const double* x_hat, const double* v_hold,
                                                      double t_hold, const cavern_obstacles* obs,
                                                      bool exact_steps, const double* force,
-                                                     Work& w) {
+                                                     Work& w, size_t force_steps) {
   ++flows_;
   const double inflate = pred_.radius() + p_.hard_margin_m;
   const double duration = (v_hold ? t_hold : 0.0) + p_.horizon_s;
-  pred_.integrate(x_hat, v_hold, t_hold, duration, h_, w.nom, force);
+  pred_.integrate(x_hat, v_hold, t_hold, duration, h_, w.nom, force, force_steps);
   if (settled_end_) {
     // The first step after the held part whose nominal state has settled ends the trajectory.
     const size_t hold = v_hold ? steps_for(t_hold, h_) : 0;

@@ -117,6 +117,10 @@
 //  force_observer_use     -     "min"    "min": the lower h_T of the predictions with and
 //                                        without the estimated force | "estimate": the one
 //                                        with it only
+//  push_candidate         -     false    nominal only: each candidate is also predicted under
+//                                        the corner of the declared force box along the
+//                                        estimate's velocity, held constant (see below), and
+//                                        the lowest h_T counts
 //  tube                   -     "interval" robust: "interval" (the rigorous open-loop
 //                                        enclosure) | "sampled" (closed-loop corner runs, a
 //                                        heuristic: see below)
@@ -162,6 +166,18 @@
 // it alone the filter was less safe than without it on wall_dash (seeds 1-10: 4 contacts
 // against 3). With max_force_n = 0 it is the nominal filter. A model-mismatch correction,
 // not a guarantee: the force may change within the horizon.
+// push_candidate (nominal only, session 33). The observer's estimate lags a random force that
+// turns: in the paper cave (session 33, seed 1 at 1431.2 s, logged at 100 Hz) the 1 N-per-axis
+// force swung within 0.3 s to (+0.9, +0.95) N, along the 4.7 m/s flight, just as the backup
+// took over, and the stop ran about 0.5 m beyond every predicted one while h_T fell from 0 to
+// -0.24 under the backup alone. With push_candidate every candidate is also predicted under
+// the force F_a = max_force_n sign(v_a) for each axis a whose velocity component is at least
+// a fifth of the speed (the box corner that lengthens a straight stop most; none below
+// 0.1 m/s), for as long as the stop predicted without it takes to bring the velocity along
+// the estimate's down to 0.1 m/s (held on, a constant force drifts every hover into the
+// nearest wall: stop_hover has no integral action, and the steady drift never ends), and the
+// lowest h_T of all the predictions counts, with its trajectory. A heuristic like the observer, not a bound: a force that changes within the
+// horizon, or one that pushes sideways, is not covered; the robust mode is the enclosure.
 // Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
 // the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
 // position boxes (robust) or points.
@@ -199,6 +215,7 @@ struct BackupParams {
   std::string tube = "interval";
   double force_observer_s = 0.0;
   std::string force_observer_use = "min";
+  bool push_candidate = false;
 };
 
 // Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).
@@ -262,10 +279,19 @@ class BackupFilter {
     Evaluation ev;
   };
   void init();
-  // evaluate() for one constant force (null = none), into w.
+  // evaluate() without the push candidate: the nominal prediction, or with the observer the
+  // lower of it and the observed force's (force_observer_use), into scratch_.
+  Evaluation evaluate_observed(const double* x_hat, const double* v_hold, double t_hold,
+                               const cavern_obstacles* obs, bool exact_steps);
+  // push_candidate: the force box's corner along the estimate's velocity into f (N); false
+  // below kPushMinSpeed (no push candidate then).
+  bool push_force(const double* x_hat, double* f) const;
+  static constexpr double kPushMinSpeed = 0.1;  // m/s
+  static constexpr double kPushMinShare = 0.2;  // of the speed, for an axis to be pushed along
+  // evaluate() for one constant force (null = none) over the first force_steps steps, into w.
   Evaluation evaluate_once(const double* x_hat, const double* v_hold, double t_hold,
                            const cavern_obstacles* obs, bool exact_steps, const double* force,
-                           Work& w);
+                           Work& w, size_t force_steps = SIZE_MAX);
   // tube = sampled: fills w.ivl (boxes, h_b over the runs) from the corner runs.
   void sampled_tube(const double* x_hat, const double* v_hold, double t_hold, Work& w) const;
   void write_traj(cavern_filter_output& out) const;
@@ -297,7 +323,7 @@ class BackupFilter {
   std::vector<double> corner_force_, corner_sign_;
   bool observe_ = false, observe_min_ = true;
   ForceObserver observer_;
-  Work scratch_, best_, alt_;
+  Work scratch_, best_, alt_, push_work_;
   Work committed_;  // sound, committed: the last accepted trajectory
   bool has_commit_ = false;
   double commit_t_ = 0;           // the tick time it was accepted at

@@ -137,7 +137,8 @@ std::vector<bool> Predictor::self_dependent(double horizon) const {
 }
 
 void Predictor::integrate(const double* x0, const double* v_hold, double t_hold, double duration,
-                          double h, NominalTrajectory& out, const double* force) const {
+                          double h, NominalTrajectory& out, const double* force,
+                          size_t force_steps) const {
   const size_t n = veh_.n(), m = veh_.m();
   const size_t steps = steps_for(duration, h);
   const size_t hold = v_hold ? steps_for(t_hold, h) : 0;
@@ -156,6 +157,7 @@ void Predictor::integrate(const double* x0, const double* v_hold, double t_hold,
   for (size_t k = 0; k < steps; ++k) {
     const double* x = out.x.data() + k * n;
     double* xn = out.x.data() + (k + 1) * n;
+    if (k == force_steps) d = kZero;
     double* v = out.v.data() + k * 4;
     double* u = out.u.data() + k * m;
     if (k < hold) {

@@ -77,9 +77,11 @@ class Predictor {
   double backup_set(const double* x) const { return bk_.backup_set(veh_.kinematics(x)); }
 
   // Integrates from x0 with v_hold for t_hold, then the backup policy, for `duration` s in all,
-  // under the constant force `force` (N, world; null = none).
+  // under the constant force `force` (N, world; null = none) over the first force_steps steps
+  // (none after them).
   void integrate(const double* x0, const double* v_hold, double t_hold, double duration, double h,
-                 NominalTrajectory& out, const double* force = nullptr) const;
+                 NominalTrajectory& out, const double* force = nullptr,
+                 size_t force_steps = SIZE_MAX) const;
 
   // Closed-loop drift of each state component: the position change after `tau` s of the
   // backup policy from hover, per unit of perturbation of component i (3 numbers per
