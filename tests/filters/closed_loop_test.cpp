@@ -84,7 +84,9 @@ RunStats fly(Filter& filter, QuadOwned& q, double seconds, double force_x = 0.0,
       if (out.h_T < 0) ++st.ticks_negative;
     }
     const double tk = k * 0.01;
-    const double d[3] = {tk < force_until ? force_x : tk < force_after_until ? force_after : 0.0,
+    const double d[3] = {tk < force_until         ? force_x
+                         : tk < force_after_until ? force_after
+                                                  : 0.0,
                          0, 0};
     plant.step(out.v_safe, d);
     const double c = kWallX - x[0] - kRadius;

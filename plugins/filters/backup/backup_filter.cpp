@@ -262,8 +262,8 @@ BackupFilter::Evaluation BackupFilter::evaluate_observed(const double* x_hat, co
 
 BackupFilter::Evaluation BackupFilter::evaluate_once(const double* x_hat, const double* v_hold,
                                                      double t_hold, const cavern_obstacles* obs,
-                                                     bool exact_steps, const double* force,
-                                                     Work& w, size_t force_steps) {
+                                                     bool exact_steps, const double* force, Work& w,
+                                                     size_t force_steps) {
   ++flows_;
   const double inflate = pred_.radius() + p_.hard_margin_m;
   const double duration = (v_hold ? t_hold : 0.0) + p_.horizon_s;

@@ -176,11 +176,11 @@
 // 0.1 m/s), for as long as the stop predicted without it takes to bring the velocity along
 // the estimate's down to 0.1 m/s (held on, a constant force drifts every hover into the
 // nearest wall: stop_hover has no integral action, and the steady drift never ends), and the
-// lowest h_T of all the predictions counts, with its trajectory. A heuristic like the observer, not a bound: a force that changes within the
-// horizon, or one that pushes sideways, is not covered; the robust mode is the enclosure.
-// Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
-// the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
-// position boxes (robust) or points.
+// lowest h_T of all the predictions counts, with its trajectory. A heuristic like the observer, not
+// a bound: a force that changes within the horizon, or one that pushes sideways, is not covered;
+// the robust mode is the enclosure. Diagnostics: h_T (m) of the applied trajectory (paper: the pure
+// backup trajectory; sound: the accepted candidate), lambda, backup_active = (lambda < 0.5),
+// trajectory samples with position boxes (robust) or points.
 #ifndef CAVERN_FILTERS_BACKUP_BACKUP_FILTER_HPP
 #define CAVERN_FILTERS_BACKUP_BACKUP_FILTER_HPP
 
