@@ -105,6 +105,16 @@ filters::Predictor quad_predictor(QuadOwned& q, StopHoverOwned& bk) {
 }
 const cavern_uncertainty kUnc{0.05, 0.05, 0.5 * M_PI / 180, 1.0 * M_PI / 180, 1.0};
 
+// 6 s of fly() with a fresh quadrotor16 behind the backup filter with params p; the rest of
+// fly()'s arguments (the force) follow.
+template <class... FlyArgs>
+RunStats dash(const filters::BackupParams& p, FlyArgs... fly_args) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+  return fly(f, q, 6.0, fly_args...);
+}
+
 TEST(ClosedLoop, PassthroughHitsTheWall) {
   QuadOwned q;
   plugins::Passthrough f({}, nullptr);
@@ -491,12 +501,9 @@ TEST(ClosedLoop, ForceObserverMinIsNeverMoreOptimisticThanNominal) {
 TEST(ClosedLoop, ForceObserverBrakesEarlierUnderAPush) {
   RunStats st[2];
   for (int i = 0; i < 2; ++i) {
-    QuadOwned q;
-    StopHoverOwned bk;
     filters::BackupParams p;
     p.force_observer_s = i == 1 ? 0.5 : 0.0;
-    filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
-    st[i] = fly(f, q, 6.0, 1.0, 3.5);
+    st[i] = dash(p, 1.0, 3.5);
   }
   std::printf(
       "nominal backup, 1 N towards the wall until 3.5 s: min clearance %.3f m (no observer) vs "
@@ -516,13 +523,10 @@ TEST(ClosedLoop, PushCandidateStaysOffTheWallWhenTheForceTurnsAlongTheStop) {
   for (const double t_on : {1.8, 2.0, 2.2}) {
     RunStats st[3];
     for (int i = 0; i < 3; ++i) {
-      QuadOwned q;
-      StopHoverOwned bk;
       filters::BackupParams p;
       p.force_observer_s = i == 0 ? 0.0 : 0.5;
       p.push_candidate = i == 2;
-      filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
-      st[i] = fly(f, q, 6.0, 0.0, t_on, 0.0, 5.0, 1.0, 0.0, t_on + 1.5);
+      st[i] = dash(p, 0.0, t_on, 0.0, 5.0, 1.0, 0.0, t_on + 1.5);
     }
     std::printf(
         "1 N towards the wall from %.1f s: min clearance %.3f / %.3f / %.3f m (nominal / "
