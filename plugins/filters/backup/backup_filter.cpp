@@ -207,13 +207,11 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
                                                 double t_hold, const cavern_obstacles* obs,
                                                 bool exact_steps) {
   Evaluation e = evaluate_observed(x_hat, v_hold, t_hold, obs, exact_steps);
-  double push[3];
-  if (!p_.push_candidate || !push_force(x_hat, push)) return e;
+  double push[3], u[3];
+  if (!p_.push_candidate || !push_force(x_hat, push, u)) return e;
   // the push lasts as long as the stop just predicted without it: until its velocity along
   // the estimate's has fallen to kPushMinSpeed (held on, a constant force would drift every
   // hover into the nearest wall)
-  const double speed = std::hypot(x_hat[3], x_hat[4], x_hat[5]);
-  const double u[3] = {x_hat[3] / speed, x_hat[4] / speed, x_hat[5] / speed};
   const NominalTrajectory& nom = scratch_.nom;
   size_t push_steps = nom.steps;
   for (size_t k = 0; k < nom.steps; ++k) {
@@ -232,12 +230,14 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
   return e;
 }
 
-bool BackupFilter::push_force(const double* x_hat, double* f) const {
-  const double v[3] = {x_hat[3], x_hat[4], x_hat[5]};
+bool BackupFilter::push_force(const double* x_hat, double* f, double* u) const {
+  const double* v = x_hat + 3;
   const double speed = std::hypot(v[0], v[1], v[2]);
   if (!(speed >= kPushMinSpeed) || unc_.max_force_n <= 0) return false;
-  for (int a = 0; a < 3; ++a)
+  for (int a = 0; a < 3; ++a) {
     f[a] = std::fabs(v[a]) >= kPushMinShare * speed ? std::copysign(unc_.max_force_n, v[a]) : 0.0;
+    u[a] = v[a] / speed;
+  }
   return true;
 }
 

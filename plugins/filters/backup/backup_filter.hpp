@@ -176,11 +176,12 @@
 // 0.1 m/s), for as long as the stop predicted without it takes to bring the velocity along
 // the estimate's down to 0.1 m/s (held on, a constant force drifts every hover into the
 // nearest wall: stop_hover has no integral action, and the steady drift never ends), and the
-// lowest h_T of all the predictions counts, with its trajectory. A heuristic like the observer, not
-// a bound: a force that changes within the horizon, or one that pushes sideways, is not covered;
-// the robust mode is the enclosure. Diagnostics: h_T (m) of the applied trajectory (paper: the pure
-// backup trajectory; sound: the accepted candidate), lambda, backup_active = (lambda < 0.5),
-// trajectory samples with position boxes (robust) or points.
+// lowest h_T of all the predictions counts, with its trajectory. A heuristic like the
+// observer, not a bound: a force that changes within the horizon, or one that pushes
+// sideways, is not covered; the robust mode is the enclosure.
+// Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
+// the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
+// position boxes (robust) or points.
 #ifndef CAVERN_FILTERS_BACKUP_BACKUP_FILTER_HPP
 #define CAVERN_FILTERS_BACKUP_BACKUP_FILTER_HPP
 
@@ -283,9 +284,9 @@ class BackupFilter {
   // lower of it and the observed force's (force_observer_use), into scratch_.
   Evaluation evaluate_observed(const double* x_hat, const double* v_hold, double t_hold,
                                const cavern_obstacles* obs, bool exact_steps);
-  // push_candidate: the force box's corner along the estimate's velocity into f (N); false
-  // below kPushMinSpeed (no push candidate then).
-  bool push_force(const double* x_hat, double* f) const;
+  // push_candidate: the force box's corner along the estimate's velocity into f (N) and that
+  // velocity's direction into u; false below kPushMinSpeed (no push candidate then).
+  bool push_force(const double* x_hat, double* f, double* u) const;
   static constexpr double kPushMinSpeed = 0.1;  // m/s
   static constexpr double kPushMinShare = 0.2;  // of the speed, for an axis to be pushed along
   // evaluate() for one constant force (null = none) over the first force_steps steps, into w.

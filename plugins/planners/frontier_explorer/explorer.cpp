@@ -118,8 +118,7 @@ size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m) {
 
 double free_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double range_m) {
   const double step = 0.5 * q.resolution();
-  const uint64_t start = pack(q.key(from));
-  uint64_t last = start;
+  uint64_t last = pack(q.key(from));  // the start cell is not looked at
   for (double s = step; s <= range_m; s += step) {
     const GridKey k = q.key(from + s * dir);
     const uint64_t pk = pack(k);
