@@ -48,6 +48,10 @@ struct Harness {
   double lag_s = 0, max_accel = 0;
   // called after each step with the point's position and velocity
   std::function<void(const Vec3&, const Vec3&)> on_step;
+  // an acceleration added to the point's velocity at each step (a force per unit mass acting
+  // against the velocity loop: with lag_s it settles as an offset of push * lag_s); none when
+  // empty
+  std::function<Vec3(double t)> push;
 };
 
 // One step of the harness's lagged velocity towards the command.
@@ -90,6 +94,7 @@ Outcome fly(Explorer& ex, const test::World& w, Vec3 pos, double t_max, const Ha
     o.max_speed = std::max(o.max_speed, sp);
     vel = h.lag_s > 0 ? lagged(vel, {c.v[0], c.v[1], c.v[2]}, dt, h.lag_s, h.max_accel)
                       : Vec3{c.v[0], c.v[1], c.v[2]};
+    if (h.push) vel = vel + dt * h.push(t);
     Vec3 next = pos;
     for (int a = 0; a < 3; ++a) next[a] += vel[a] * dt;
     if (!h.held || !h.held(t, next)) {
@@ -852,6 +857,73 @@ TEST(ClosedLoop, StopRayLimitKeepsAStopInsideAtATurnTakenWithLag) {
   EXPECT_LT(on[0], 0.0);   // with the limit, no stop would
   EXPECT_GT(on[3], 0.25);  // the point keeps off the walls
   EXPECT_GE(on[2], 0.9);   // and the corridor is still covered
+}
+
+// The stop ray's direction at low speed (stop_ray_command_below_mps). A 1.4 m square
+// corridor, 30 m long, and a force of 1.5 m/s^2 per unit mass turning in its cross-section
+// once every 2 s (as the cave's random force turns), against the 0.3 s velocity loop: a
+// hovering point drifts at ~0.45 m/s towards one wall after another. Along that drift the ray
+// comes within the 0.45 m radius of a wall after a few decimetres, so a ray along the velocity
+// holds the command at the 0.5 m/s floor while the point sets off (20 m at 6.1 s); a ray along
+// the command, below 1 m/s, does not (4.9 s). Above that speed the ray is the velocity's in
+// both, and every stop still ends inside the corridor. (In the paper cave the same crawl held
+// the sound law's vehicle at its start for the whole run, the filter's retreat setting the
+// velocity's direction.)
+TEST(ClosedLoop, StopRayAlongTheCommandLetsAPushedHoverSetOff) {
+  const double W = 1.4;
+  const test::World w{{test::Box{{0, 0, 0}, {30, W, W}}}};
+  const double dt = 0.02, lag = 0.3, accel = 4.0;
+  auto stop_m = [&](Vec3 v) {
+    double s = 0;
+    while (norm(v) > 0.05) {
+      v = lagged(v, {0, 0, 0}, dt, lag, accel);
+      s += norm(v) * dt;
+    }
+    return s;
+  };
+  auto run = [&](double below) {
+    ExplorerParams p;
+    p.approach_gain = 2.5;
+    p.carrot_gain = 2.5;
+    p.stop_ray_decel_mps2 = 3.0;
+    p.stop_ray_command_below_mps = below;
+    Explorer ex(p);
+    Harness h;
+    h.lag_s = lag;
+    h.max_accel = accel;
+    h.push = [](double t) {
+      const double a = 2 * M_PI * t / 2.0;
+      return Vec3{0, 1.5 * std::cos(a), 1.5 * std::sin(a)};
+    };
+    double worst = -1e9, t_far = -1, t = 0;
+    h.on_step = [&](const Vec3& q, const Vec3& v) {
+      t += dt;
+      if (t_far < 0 && q[0] > 20) t_far = t;
+      const double s = norm(v);
+      if (s < 0.5 || !w.inside(q)) return;
+      const Vec3 u = (1 / s) * v;
+      double run_m = 0;
+      while (run_m < 40 && w.inside(q + (run_m + 0.01) * u)) run_m += 0.01;
+      worst = std::max(worst, stop_m(v) - run_m);
+    };
+    const Outcome o = fly(ex, w, {W / 2, W / 2, W / 2}, 40, h);
+    std::printf(
+        "stop_ray_command_below %.1f: 20 m down the corridor at %.2f s, worst stop beyond the "
+        "wall %+.3f m, max speed %.2f, coverage %.3f, done at %.1f s, min clearance %.3f, "
+        "capped steps %s\n",
+        below, t_far, worst, o.max_speed, o.coverage, o.t_done, o.min_clearance,
+        o.diagnostics["planning"]["stop_ray_capped_steps"].dump().c_str());
+    return std::array<double, 4>{t_far, worst, o.coverage, o.min_clearance};
+  };
+  const auto vel = run(0), cmd = run(1.0);
+  ASSERT_GT(vel[0], 0) << "never got 20 m down the corridor";
+  ASSERT_GT(cmd[0], 0) << "never got 20 m down the corridor";
+  EXPECT_LT(cmd[0], 0.9 * vel[0]);  // sets off sooner
+  for (const auto& r : {vel, cmd}) {
+    EXPECT_LT(r[1], 0.0);  // no stop would cross a wall
+    EXPECT_GT(r[3], 0.2);  // the point keeps off the walls
+    EXPECT_GE(r[2], 0.9);  // and covers the corridor
+  }
 }
 
 }  // namespace

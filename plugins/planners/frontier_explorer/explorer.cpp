@@ -542,13 +542,14 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
                                                                  p_.max_decel_mps2, horizon)));
     }
     const double vn = norm(vel);
-    if (p_.stop_ray_decel_mps2 > 0 && vn > 1e-3) {
+    const bool along_velocity = vn > 1e-3 && vn >= p_.stop_ray_command_below_mps;
+    if (p_.stop_ray_decel_mps2 > 0 && (along_velocity || p_.stop_ray_command_below_mps > 0)) {
       // look as far as a stop from the speed cap takes, plus the buffer
       const double a = p_.stop_ray_decel_mps2, lag = p_.stop_ray_lag_s;
       const double r = p_.stop_ray_radius_m;
       const double range = p_.max_speed_mps * (lag + p_.max_speed_mps / (2 * a)) +
                            p_.stop_ray_buffer_m + r + map_->resolution();
-      const Vec3 u = (1.0 / vn) * vel;
+      const Vec3 u = along_velocity ? (1.0 / vn) * vel : (1.0 / dn) * d;
       double run = free_run(*map_, pos, u, range) - r;
       if (cloud && r > 0) run = std::min(run, cloud_run(*cloud, pos, u, r, range));
       if (run < range - r) {

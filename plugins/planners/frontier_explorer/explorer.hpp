@@ -66,6 +66,10 @@ struct ExplorerParams {
   double stop_ray_lag_s = 0.3;
   double stop_ray_buffer_m = 0.25;
   double stop_ray_radius_m = 0.45;  // the collision radius plus the filter's hard margin
+  // Below this speed (session 34; 0 = never) the ray follows the command's direction instead
+  // of the velocity's: a slow vehicle's own stop is short, and the way it drifts (a force on a
+  // hover) says nothing of where it is about to go.
+  double stop_ray_command_below_mps = 0;
   double min_speed_mps = 0.5;
   double replan_period_s = 10.0;
   double replan_near_end_m = 1.0;

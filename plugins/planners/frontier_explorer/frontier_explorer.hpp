@@ -63,6 +63,10 @@
 //   stop_ray_lag_s        [s]    >= 0, default 0.3
 //   stop_ray_buffer_m     [m]    >= 0, default 0.25
 //   stop_ray_radius_m     [m]    >= 0, default 0.45 (0: the map ray alone, no radius)
+//   stop_ray_command_below_mps [m/s] >= 0, default 0 (never): below this speed the ray runs
+//                                along the command's direction instead of the velocity's
+//                                (a hovering vehicle's velocity points where the force
+//                                pushes it, and its stop from there is short)
 //   min_speed_mps         [m/s]  >= 0, default 0.5
 //   replan_period_s       [s]    > 0, default 10
 //   replan_near_end_m     [m]    >= 0, default 1
@@ -216,6 +220,7 @@ class FrontierExplorer {
     double stop_ray_lag_s = 0.3;
     double stop_ray_buffer_m = 0.25;
     double stop_ray_radius_m = 0.45;
+    double stop_ray_command_below_mps = 0;
     double min_speed_mps = 0.5;
     double replan_period_s = 10.0;
     double replan_near_end_m = 1.0;

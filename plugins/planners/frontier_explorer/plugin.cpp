@@ -49,6 +49,10 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                "distance that stop keeps beyond the radius", non_negative()),
         number("stop_ray_radius_m", &P::stop_ray_radius_m, "m",
                "clearance the stop's ray keeps (0: the map ray alone)", non_negative()),
+        number("stop_ray_command_below_mps", &P::stop_ray_command_below_mps, "m/s",
+               "below this speed the stop's ray runs along the command instead of the "
+               "velocity (0 = never)",
+               non_negative()),
         number("min_speed_mps", &P::min_speed_mps, "m/s", "speed floor while tracking",
                non_negative()),
         number("replan_period_s", &P::replan_period_s, "s", "replan when the path is older",
@@ -197,6 +201,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.stop_ray_lag_s = p.stop_ray_lag_s;
   e.stop_ray_buffer_m = p.stop_ray_buffer_m;
   e.stop_ray_radius_m = p.stop_ray_radius_m;
+  e.stop_ray_command_below_mps = p.stop_ray_command_below_mps;
   e.min_speed_mps = p.min_speed_mps;
   e.replan_period_s = p.replan_period_s;
   e.replan_near_end_m = p.replan_near_end_m;
