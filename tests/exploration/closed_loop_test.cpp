@@ -806,49 +806,61 @@ TEST(ClosedLoop, GainRankingCoversAndIsDone) {
   }
 }
 
-// The stop-ray limit (stop_ray_decel_mps2) against a velocity loop's lag: a 30 m corridor
-// that turns left at its end, the point's velocity lagging v_des by 0.3 s at up to 4 m/s^2,
-// the cave's 2.5 gains (5 m/s on the straight). At every step the point's own stop (v_des = 0
-// from there, simulated) is compared with the free run to the true wall along its velocity.
-// Without the limit the point enters the turn so fast that its stop would end beyond the
-// outer wall; with it (3 m/s^2 planned, below what the point can do), every stop ends inside.
-TEST(ClosedLoop, StopRayLimitKeepsAStopInsideAtATurnTakenWithLag) {
-  const test::World w{{test::Box{{0, 0, 0}, {30, 3, 3}}, test::Box{{27, 0, 0}, {30, 15, 3}}}};
-  const double dt = 0.02, lag = 0.3, accel = 4.0;
-  auto stop_m = [&](Vec3 v) {
+// The stop-ray tests' point: its velocity lags v_des by 0.3 s at up to 4 m/s^2. At every
+// step at 0.5 m/s or more, its own stop (v_des = 0 from there, simulated) is compared with the
+// free run to the true wall along its velocity: worst > 0 is a stop that would end beyond a
+// wall.
+struct StopWatch {
+  const test::World& w;
+  double dt = 0.02, lag = 0.3, accel = 4.0;  // dt: fly()'s step
+  double worst = -1e9, vmax = 0;
+  Harness harness() const {
+    Harness h;
+    h.lag_s = lag;
+    h.max_accel = accel;
+    return h;
+  }
+  double stop_m(Vec3 v) const {
     double s = 0;
     while (norm(v) > 0.05) {
       v = lagged(v, {0, 0, 0}, dt, lag, accel);
       s += norm(v) * dt;
     }
     return s;
-  };
+  }
+  void step(const Vec3& q, const Vec3& v) {
+    const double s = norm(v);
+    if (s < 0.5 || !w.inside(q)) return;
+    vmax = std::max(vmax, s);
+    const Vec3 u = (1 / s) * v;
+    double run_m = 0;
+    while (run_m < 40 && w.inside(q + (run_m + 0.01) * u)) run_m += 0.01;
+    worst = std::max(worst, stop_m(v) - run_m);
+  }
+};
+
+// The stop-ray limit (stop_ray_decel_mps2) against a velocity loop's lag: a 30 m corridor
+// that turns left at its end, the point's velocity lagging v_des by 0.3 s at up to 4 m/s^2,
+// the cave's 2.5 gains (5 m/s on the straight) (StopWatch). Without the limit the point enters the turn so fast that its stop would end beyond the
+// outer wall; with it (3 m/s^2 planned, below what the point can do), every stop ends inside.
+TEST(ClosedLoop, StopRayLimitKeepsAStopInsideAtATurnTakenWithLag) {
+  const test::World w{{test::Box{{0, 0, 0}, {30, 3, 3}}, test::Box{{27, 0, 0}, {30, 15, 3}}}};
   auto run = [&](double decel) {
     ExplorerParams p;
     p.approach_gain = 2.5;
     p.carrot_gain = 2.5;
     p.stop_ray_decel_mps2 = decel;
     Explorer ex(p);
-    Harness h;
-    h.lag_s = lag;
-    h.max_accel = accel;
-    double worst = -1e9, vmax = 0;
-    h.on_step = [&](const Vec3& q, const Vec3& v) {
-      const double s = norm(v);
-      if (s < 0.5 || !w.inside(q)) return;
-      vmax = std::max(vmax, s);
-      const Vec3 u = (1 / s) * v;
-      double run_m = 0;
-      while (run_m < 40 && w.inside(q + (run_m + 0.01) * u)) run_m += 0.01;
-      worst = std::max(worst, stop_m(v) - run_m);
-    };
+    StopWatch sw{w};
+    Harness h = sw.harness();
+    h.on_step = [&](const Vec3& q, const Vec3& v) { sw.step(q, v); };
     const Outcome o = fly(ex, w, {1.5, 1.5, 1.5}, 40, h);
     std::printf(
         "stop_ray_decel %.1f: worst stop beyond the wall %+.3f m, max speed %.2f, "
         "coverage %.3f, done at %.1f s, min clearance %.3f, capped steps %s\n",
-        decel, worst, vmax, o.coverage, o.t_done, o.min_clearance,
+        decel, sw.worst, sw.vmax, o.coverage, o.t_done, o.min_clearance,
         o.diagnostics["planning"]["stop_ray_capped_steps"].dump().c_str());
-    return std::array<double, 4>{worst, vmax, o.coverage, o.min_clearance};
+    return std::array<double, 4>{sw.worst, sw.vmax, o.coverage, o.min_clearance};
   };
   const auto off = run(0), on = run(3);
   EXPECT_GT(off[1], 4.5);  // the straight is flown at speed
@@ -872,15 +884,6 @@ TEST(ClosedLoop, StopRayLimitKeepsAStopInsideAtATurnTakenWithLag) {
 TEST(ClosedLoop, StopRayAlongTheCommandLetsAPushedHoverSetOff) {
   const double W = 1.4;
   const test::World w{{test::Box{{0, 0, 0}, {30, W, W}}}};
-  const double dt = 0.02, lag = 0.3, accel = 4.0;
-  auto stop_m = [&](Vec3 v) {
-    double s = 0;
-    while (norm(v) > 0.05) {
-      v = lagged(v, {0, 0, 0}, dt, lag, accel);
-      s += norm(v) * dt;
-    }
-    return s;
-  };
   auto run = [&](double below) {
     ExplorerParams p;
     p.approach_gain = 2.5;
@@ -888,32 +891,26 @@ TEST(ClosedLoop, StopRayAlongTheCommandLetsAPushedHoverSetOff) {
     p.stop_ray_decel_mps2 = 3.0;
     p.stop_ray_command_below_mps = below;
     Explorer ex(p);
-    Harness h;
-    h.lag_s = lag;
-    h.max_accel = accel;
+    StopWatch sw{w};
+    Harness h = sw.harness();
     h.push = [](double t) {
       const double a = 2 * M_PI * t / 2.0;
       return Vec3{0, 1.5 * std::cos(a), 1.5 * std::sin(a)};
     };
-    double worst = -1e9, t_far = -1, t = 0;
+    double t_far = -1, t = 0;
     h.on_step = [&](const Vec3& q, const Vec3& v) {
-      t += dt;
+      t += sw.dt;
       if (t_far < 0 && q[0] > 20) t_far = t;
-      const double s = norm(v);
-      if (s < 0.5 || !w.inside(q)) return;
-      const Vec3 u = (1 / s) * v;
-      double run_m = 0;
-      while (run_m < 40 && w.inside(q + (run_m + 0.01) * u)) run_m += 0.01;
-      worst = std::max(worst, stop_m(v) - run_m);
+      sw.step(q, v);
     };
     const Outcome o = fly(ex, w, {W / 2, W / 2, W / 2}, 40, h);
     std::printf(
         "stop_ray_command_below %.1f: 20 m down the corridor at %.2f s, worst stop beyond the "
         "wall %+.3f m, max speed %.2f, coverage %.3f, done at %.1f s, min clearance %.3f, "
         "capped steps %s\n",
-        below, t_far, worst, o.max_speed, o.coverage, o.t_done, o.min_clearance,
+        below, t_far, sw.worst, sw.vmax, o.coverage, o.t_done, o.min_clearance,
         o.diagnostics["planning"]["stop_ray_capped_steps"].dump().c_str());
-    return std::array<double, 4>{t_far, worst, o.coverage, o.min_clearance};
+    return std::array<double, 4>{t_far, sw.worst, o.coverage, o.min_clearance};
   };
   const auto vel = run(0), cmd = run(1.0);
   ASSERT_GT(vel[0], 0) << "never got 20 m down the corridor";
