@@ -814,6 +814,14 @@ struct StopWatch {
   const test::World& w;
   double dt = 0.02, lag = 0.3, accel = 4.0;  // dt: fly()'s step
   double worst = -1e9, vmax = 0;
+  // the cave's 2.5 gains (5 m/s on a straight) and the stop ray at this deceleration
+  static ExplorerParams params(double stop_ray_decel) {
+    ExplorerParams p;
+    p.approach_gain = 2.5;
+    p.carrot_gain = 2.5;
+    p.stop_ray_decel_mps2 = stop_ray_decel;
+    return p;
+  }
   Harness harness() const {
     Harness h;
     h.lag_s = lag;
@@ -847,11 +855,7 @@ struct StopWatch {
 TEST(ClosedLoop, StopRayLimitKeepsAStopInsideAtATurnTakenWithLag) {
   const test::World w{{test::Box{{0, 0, 0}, {30, 3, 3}}, test::Box{{27, 0, 0}, {30, 15, 3}}}};
   auto run = [&](double decel) {
-    ExplorerParams p;
-    p.approach_gain = 2.5;
-    p.carrot_gain = 2.5;
-    p.stop_ray_decel_mps2 = decel;
-    Explorer ex(p);
+    Explorer ex(StopWatch::params(decel));
     StopWatch sw{w};
     Harness h = sw.harness();
     h.on_step = [&](const Vec3& q, const Vec3& v) { sw.step(q, v); };
@@ -886,10 +890,7 @@ TEST(ClosedLoop, StopRayAlongTheCommandLetsAPushedHoverSetOff) {
   const double W = 1.4;
   const test::World w{{test::Box{{0, 0, 0}, {30, W, W}}}};
   auto run = [&](double below) {
-    ExplorerParams p;
-    p.approach_gain = 2.5;
-    p.carrot_gain = 2.5;
-    p.stop_ray_decel_mps2 = 3.0;
+    ExplorerParams p = StopWatch::params(3.0);
     p.stop_ray_command_below_mps = below;
     Explorer ex(p);
     StopWatch sw{w};
