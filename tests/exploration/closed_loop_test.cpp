@@ -847,11 +847,10 @@ struct StopWatch {
   }
 };
 
-// The stop-ray limit (stop_ray_decel_mps2) against a velocity loop's lag: a 30 m corridor
-// that turns left at its end, the point's velocity lagging v_des by 0.3 s at up to 4 m/s^2,
-// the cave's 2.5 gains (5 m/s on the straight) (StopWatch). Without the limit the point enters the
-// turn so fast that its stop would end beyond the outer wall; with it (3 m/s^2 planned, below what
-// the point can do), every stop ends inside.
+// The stop-ray limit (stop_ray_decel_mps2) against a velocity loop's lag: StopWatch's point in
+// a 30 m corridor that turns left at its end. Without the limit the point enters the turn so
+// fast that its stop would end beyond the outer wall; with it (3 m/s^2 planned, below what the
+// point can do), every stop ends inside.
 TEST(ClosedLoop, StopRayLimitKeepsAStopInsideAtATurnTakenWithLag) {
   const test::World w{{test::Box{{0, 0, 0}, {30, 3, 3}}, test::Box{{27, 0, 0}, {30, 15, 3}}}};
   auto run = [&](double decel) {
