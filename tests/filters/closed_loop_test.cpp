@@ -518,24 +518,30 @@ TEST(ClosedLoop, ForceObserverBrakesEarlierUnderAPush) {
 // braking, as in the paper cave (seed 1 at 1431.2 s, README). The observer's 0.5 s window lags
 // the turn, so its stop runs on into the wall; predicting every candidate under the force
 // box's corner along the velocity as well brakes early enough to stay off it, and at 2.0 s to
-// keep the whole hard margin (0.2 m: the filter lets the vehicle creep up to it).
+// keep the whole hard margin (0.2 m: the filter lets the vehicle creep up to it). The turn
+// push (push_shape turn: from the observer's estimate towards the corner with tau 0.5 s) is
+// less conservative than the corner and still stays off the wall.
 TEST(ClosedLoop, PushCandidateStaysOffTheWallWhenTheForceTurnsAlongTheStop) {
   for (const double t_on : {1.8, 2.0, 2.2}) {
-    RunStats st[3];
-    for (int i = 0; i < 3; ++i) {
+    RunStats st[4];
+    for (int i = 0; i < 4; ++i) {
       filters::BackupParams p;
       p.force_observer_s = i == 0 ? 0.0 : 0.5;
-      p.push_candidate = i == 2;
+      p.push_candidate = i >= 2;
+      if (i == 3) p.push_shape = "turn";
       st[i] = dash(p, 0.0, t_on, 0.0, 5.0, 1.0, 0.0, t_on + 1.5);
     }
     std::printf(
-        "1 N towards the wall from %.1f s: min clearance %.3f / %.3f / %.3f m (nominal / "
-        "observer / observer and push), max speed %.2f / %.2f / %.2f\n",
-        t_on, st[0].min_clearance, st[1].min_clearance, st[2].min_clearance, st[0].max_speed,
-        st[1].max_speed, st[2].max_speed);
+        "1 N towards the wall from %.1f s: min clearance %.3f / %.3f / %.3f / %.3f m (nominal / "
+        "observer / observer and corner push / observer and turn push), max speed %.2f / %.2f / "
+        "%.2f / %.2f\n",
+        t_on, st[0].min_clearance, st[1].min_clearance, st[2].min_clearance, st[3].min_clearance,
+        st[0].max_speed, st[1].max_speed, st[2].max_speed, st[3].max_speed);
     EXPECT_TRUE(st[0].collided);
-    EXPECT_FALSE(st[2].collided);
-    EXPECT_GT(st[2].min_clearance, st[1].min_clearance + 0.1);
+    for (int i : {2, 3}) {
+      EXPECT_FALSE(st[i].collided) << i;
+      EXPECT_GT(st[i].min_clearance, st[1].min_clearance + 0.1) << i;
+    }
     if (t_on == 2.0) {
       EXPECT_TRUE(st[1].collided);
       EXPECT_GT(st[2].min_clearance, 0.2 - 1e-3);
@@ -551,6 +557,17 @@ TEST(Backup, PushCandidateIsRejectedWithTheRobustFlow) {
   p.robust = true;
   p.push_candidate = true;
   EXPECT_THROW(filters::BackupFilter(p, quad_predictor(q, bk), kUnc, 0.01), ParamError);
+}
+
+// push_shape shapes the push candidate's force: without the candidate it would do nothing.
+TEST(Backup, PushShapeNeedsThePushCandidate) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupParams p;
+  p.push_shape = "turn";
+  EXPECT_THROW(filters::BackupFilter(p, quad_predictor(q, bk), kUnc, 0.01), ParamError);
+  p.push_candidate = true;
+  EXPECT_NO_THROW(filters::BackupFilter(p, quad_predictor(q, bk), kUnc, 0.01));
 }
 
 TEST(ClosedLoop, PaperModeBarrierAtTicks) {

@@ -71,6 +71,13 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
         boolean("push_candidate", &P::push_candidate,
                 "nominal only: also predict each candidate under the force box's corner along "
                 "the velocity and keep the lowest h_T"),
+        string("push_shape", &P::push_shape,
+               "push_candidate's force: corner (the box corner from the start of the stop) or "
+               "turn (the observed force turning towards it with push_tau_s)",
+               {"corner", "turn"}),
+        number("push_tau_s", &P::push_tau_s, "s",
+               "push_shape turn: the force's correlation time (the scenario's correlation_s)",
+               positive()),
     };
     return tt;
   }();
@@ -125,6 +132,8 @@ void BackupFilter::init() {
   observe_min_ = p_.force_observer_use == "min";
   if (p_.push_candidate && p_.robust)
     throw ParamError("/push_candidate: only for the nominal prediction (robust: false)");
+  if (p_.push_shape != "corner" && !p_.push_candidate)
+    throw ParamError("/push_shape: needs push_candidate: true");
   if (p_.push_candidate && !pred_.position_rate_is_velocity())
     throw ParamError("/push_candidate: the vehicle's position rate is not its velocity x[3..5]");
   if (observe_) {
@@ -221,8 +230,12 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
       break;
     }
   }
+  const bool turn = p_.push_shape == "turn";
+  if (turn) turn_schedule(u, push_steps);
   const Evaluation ep =
-      evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, push, push_work_, push_steps);
+      turn ? evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, push_schedule_.data(),
+                           push_work_, push_steps, 3)
+           : evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, push, push_work_, push_steps);
   if (ep.h_T < e.h_T) {
     std::swap(scratch_, push_work_);
     return ep;
@@ -239,6 +252,22 @@ bool BackupFilter::push_force(const double* x_hat, double* f, double* u) const {
     u[a] = v[a] / speed;
   }
   return true;
+}
+
+void BackupFilter::turn_schedule(const double* u, size_t steps) {
+  static constexpr double kZero[3] = {0, 0, 0};
+  const double* d0 = observe_ && observer_.force() ? observer_.force() : kZero;
+  const double bound = unc_.max_force_n;
+  double w[3];
+  for (int a = 0; a < 3; ++a) w[a] = std::clamp(u[a] / kPushMinShare, -1.0, 1.0);
+  push_schedule_.resize(3 * std::max<size_t>(steps, 1));
+  for (size_t k = 0; k < steps; ++k) {
+    const double t = (static_cast<double>(k) + 0.5) * h_;  // the step's midpoint
+    const double decay = std::exp(-t / p_.push_tau_s);
+    const double spread = bound * std::sqrt(1.0 - decay * decay);
+    for (int a = 0; a < 3; ++a)
+      push_schedule_[3 * k + a] = std::clamp(d0[a] * decay + w[a] * spread, -bound, bound);
+  }
 }
 
 BackupFilter::Evaluation BackupFilter::evaluate_observed(const double* x_hat, const double* v_hold,
@@ -263,11 +292,11 @@ BackupFilter::Evaluation BackupFilter::evaluate_observed(const double* x_hat, co
 BackupFilter::Evaluation BackupFilter::evaluate_once(const double* x_hat, const double* v_hold,
                                                      double t_hold, const cavern_obstacles* obs,
                                                      bool exact_steps, const double* force, Work& w,
-                                                     size_t force_steps) {
+                                                     size_t force_steps, size_t force_stride) {
   ++flows_;
   const double inflate = pred_.radius() + p_.hard_margin_m;
   const double duration = (v_hold ? t_hold : 0.0) + p_.horizon_s;
-  pred_.integrate(x_hat, v_hold, t_hold, duration, h_, w.nom, force, force_steps);
+  pred_.integrate(x_hat, v_hold, t_hold, duration, h_, w.nom, force, force_steps, force_stride);
   if (settled_end_) {
     // The first step after the held part whose nominal state has settled ends the trajectory.
     const size_t hold = v_hold ? steps_for(t_hold, h_) : 0;

@@ -121,6 +121,10 @@
 //                                        the corner of the declared force box along the
 //                                        estimate's velocity, held constant (see below), and
 //                                        the lowest h_T counts
+//  push_shape             -     "corner" push_candidate's force: "corner" (the box corner,
+//                                        from the start of the stop) | "turn" (the observed
+//                                        force turning towards it, see below)
+//  push_tau_s             s     0.5      push_shape turn: the force's correlation time
 //  tube                   -     "interval" robust: "interval" (the rigorous open-loop
 //                                        enclosure) | "sampled" (closed-loop corner runs, a
 //                                        heuristic: see below)
@@ -179,6 +183,19 @@
 // lowest h_T of all the predictions counts, with its trajectory. A heuristic like the
 // observer, not a bound: a force that changes within the horizon, or one that pushes
 // sideways, is not covered; the robust mode is the enclosure.
+// push_shape = "turn" (session 35). The corner push is the worst constant force from the
+// first instant of the stop, where most of the stop's distance is flown; in the paper cave it
+// made h_T jump from tick to tick, and it kept less distance on one seed of two (README).
+// A force with correlation time tau (the scenario's bounded_random: per axis an
+// Ornstein-Uhlenbeck process with standard deviation F/2, reflected at +-F) that is d0 now has,
+// t seconds later, mean d0 exp(-t/tau) and standard deviation (F/2) sqrt(1 - exp(-2t/tau)).
+// The turn candidate's force on axis a at t is that mean plus two standard deviations towards
+// the stop, clamped to the box:
+//   F_a(t) = clamp(d0_a exp(-t/tau) + w_a F sqrt(1 - exp(-2t/tau)), -F, F),
+//   w_a = clamp(u_a / 0.2, -1, 1) (u: the estimate's unit velocity),
+// with d0 the observer's estimate (0 without it), over the same steps as the corner push. It
+// starts where the observer is, reaches the corner after about tau, and is continuous in the
+// velocity's direction (the corner's sign flips are not). A heuristic like the corner.
 // Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
 // the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
 // position boxes (robust) or points.
@@ -217,6 +234,8 @@ struct BackupParams {
   double force_observer_s = 0.0;
   std::string force_observer_use = "min";
   bool push_candidate = false;
+  std::string push_shape = "corner";
+  double push_tau_s = 0.5;
 };
 
 // Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).
@@ -289,10 +308,14 @@ class BackupFilter {
   bool push_force(const double* x_hat, double* f, double* u) const;
   static constexpr double kPushMinSpeed = 0.1;  // m/s
   static constexpr double kPushMinShare = 0.2;  // of the speed, for an axis to be pushed along
-  // evaluate() for one constant force (null = none) over the first force_steps steps, into w.
+  // push_shape turn: the push's force at each of `steps` steps into push_schedule_ (3 each),
+  // from the observer's estimate towards the corner f along the unit velocity u.
+  void turn_schedule(const double* u, size_t steps);
+  // evaluate() for one force (null = none) over the first force_steps steps, into w:
+  // constant, or per step with force_stride 3 (Predictor::integrate).
   Evaluation evaluate_once(const double* x_hat, const double* v_hold, double t_hold,
                            const cavern_obstacles* obs, bool exact_steps, const double* force,
-                           Work& w, size_t force_steps = SIZE_MAX);
+                           Work& w, size_t force_steps = SIZE_MAX, size_t force_stride = 0);
   // tube = sampled: fills w.ivl (boxes, h_b over the runs) from the corner runs.
   void sampled_tube(const double* x_hat, const double* v_hold, double t_hold, Work& w) const;
   void write_traj(cavern_filter_output& out) const;
@@ -325,6 +348,7 @@ class BackupFilter {
   bool observe_ = false, observe_min_ = true;
   ForceObserver observer_;
   Work scratch_, best_, alt_, push_work_;
+  std::vector<double> push_schedule_;  // push_shape turn (3 per step)
   Work committed_;  // sound, committed: the last accepted trajectory
   bool has_commit_ = false;
   double commit_t_ = 0;           // the tick time it was accepted at

@@ -138,7 +138,7 @@ std::vector<bool> Predictor::self_dependent(double horizon) const {
 
 void Predictor::integrate(const double* x0, const double* v_hold, double t_hold, double duration,
                           double h, NominalTrajectory& out, const double* force,
-                          size_t force_steps) const {
+                          size_t force_steps, size_t force_stride) const {
   const size_t n = veh_.n(), m = veh_.m();
   const size_t steps = steps_for(duration, h);
   const size_t hold = v_hold ? steps_for(t_hold, h) : 0;
@@ -151,13 +151,12 @@ void Predictor::integrate(const double* x0, const double* v_hold, double t_hold,
   out.v.resize(steps * 4);
   std::copy(x0, x0 + n, out.x.begin());
   static constexpr double kZero[3] = {0, 0, 0};
-  const double* d = force ? force : kZero;
   double k1[CAVERN_MAX_STATE], k2[CAVERN_MAX_STATE], k3[CAVERN_MAX_STATE], k4[CAVERN_MAX_STATE],
       xs[CAVERN_MAX_STATE];
   for (size_t k = 0; k < steps; ++k) {
     const double* x = out.x.data() + k * n;
     double* xn = out.x.data() + (k + 1) * n;
-    if (k == force_steps) d = kZero;
+    const double* d = force && k < force_steps ? force + k * force_stride : kZero;
     double* v = out.v.data() + k * 4;
     double* u = out.u.data() + k * m;
     if (k < hold) {

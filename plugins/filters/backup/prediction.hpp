@@ -5,8 +5,9 @@
 // command schedule:
 //   v(t) = v_hold            for t <  t_hold (rounded up to a whole number of steps),
 //   v(t) = v_b(phi_t)        afterwards (the backup plugin's command at the predicted state).
-// Integration: classical RK4 with step h, no disturbance unless a constant force is given
-// (the sampled tube of the backup filter). The controller output u is
+// Integration: classical RK4 with step h, no disturbance unless a force is given (constant:
+// the sampled tube, the observer and the push candidates of the backup filter; per step:
+// its push_shape "turn"). The controller output u is
 // sampled at the start of every step and held over it (zero-order hold), so the same
 // piecewise-constant u sequence can be replayed by the interval flow (interval_flow.hpp),
 // whose vehicle ABI takes a point input. The state is normalised (e.g. yaw wrap) after every
@@ -77,11 +78,12 @@ class Predictor {
   double backup_set(const double* x) const { return bk_.backup_set(veh_.kinematics(x)); }
 
   // Integrates from x0 with v_hold for t_hold, then the backup policy, for `duration` s in all,
-  // under the constant force `force` (N, world; null = none) over the first force_steps steps
-  // (none after them).
+  // under the force `force` (N, world; null = none) over the first force_steps steps (none
+  // after them): constant with force_stride 0, else step k's force is force + k * force_stride
+  // (a schedule of force_steps triples).
   void integrate(const double* x0, const double* v_hold, double t_hold, double duration, double h,
                  NominalTrajectory& out, const double* force = nullptr,
-                 size_t force_steps = SIZE_MAX) const;
+                 size_t force_steps = SIZE_MAX, size_t force_stride = 0) const;
 
   // Closed-loop drift of each state component: the position change after `tau` s of the
   // backup policy from hover, per unit of perturbation of component i (3 numbers per
