@@ -137,8 +137,8 @@ std::vector<bool> Predictor::self_dependent(double horizon) const {
 }
 
 void Predictor::integrate(const double* x0, const double* v_hold, double t_hold, double duration,
-                          double h, NominalTrajectory& out, const double* force,
-                          size_t force_steps, size_t force_stride) const {
+                          double h, NominalTrajectory& out, const double* force, size_t force_steps,
+                          size_t force_stride) const {
   const size_t n = veh_.n(), m = veh_.m();
   const size_t steps = steps_for(duration, h);
   const size_t hold = v_hold ? steps_for(t_hold, h) : 0;
