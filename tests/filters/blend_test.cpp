@@ -244,5 +244,32 @@ TEST(Blend, ParamsAreValidated) {
   EXPECT_EQ(p.model["mass_kg"], 1.4);
 }
 
+// Predictor::integrate's force schedule (force_stride 3, the backup's push_shape turn): a
+// schedule of equal forces is the constant force, bit for bit, and a schedule's steps apply
+// in order (the force only in the second half of the steps is not the force throughout,
+// and the first half's states equal the unforced run's).
+TEST(Prediction, ForceScheduleAppliesStepByStep) {
+  Fixture fx;
+  const filters::Predictor pred = fx.pred();
+  const std::vector<double> x0 = {0, 0, 1.5, 2, -1, 0};
+  const double f[3] = {0.6, -0.4, 0.2}, h = 0.01, T = 1.0;
+  const size_t steps = filters::steps_for(T, h);
+  std::vector<double> same, late(3 * steps, 0.0);
+  for (size_t k = 0; k < steps; ++k) {
+    same.insert(same.end(), f, f + 3);
+    if (k >= steps / 2) std::copy(f, f + 3, late.begin() + static_cast<std::ptrdiff_t>(3 * k));
+  }
+  filters::NominalTrajectory c, s, l, none;
+  pred.integrate(x0.data(), nullptr, 0.0, T, h, c, f);
+  pred.integrate(x0.data(), nullptr, 0.0, T, h, s, same.data(), steps, 3);
+  pred.integrate(x0.data(), nullptr, 0.0, T, h, l, late.data(), steps, 3);
+  pred.integrate(x0.data(), nullptr, 0.0, T, h, none);
+  EXPECT_EQ(c.x, s.x);
+  const size_t n = c.n, half = steps / 2;
+  for (size_t i = 0; i < n; ++i) EXPECT_EQ(l.state(half)[i], none.state(half)[i]) << i;
+  EXPECT_NE(l.final_state()[0], none.final_state()[0]);
+  EXPECT_NE(l.final_state()[0], c.final_state()[0]);
+}
+
 }  // namespace
 }  // namespace cavern::test

@@ -309,7 +309,7 @@ class BackupFilter {
   static constexpr double kPushMinSpeed = 0.1;  // m/s
   static constexpr double kPushMinShare = 0.2;  // of the speed, for an axis to be pushed along
   // push_shape turn: the push's force at each of `steps` steps into push_schedule_ (3 each),
-  // from the observer's estimate towards the corner f along the unit velocity u.
+  // from the observer's estimate towards the box corner along the unit velocity u.
   void turn_schedule(const double* u, size_t steps);
   // evaluate() for one force (null = none) over the first force_steps steps, into w:
   // constant, or per step with force_stride 3 (Predictor::integrate).
