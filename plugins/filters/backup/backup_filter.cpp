@@ -130,6 +130,7 @@ void BackupFilter::init() {
   sampled_ = p_.robust && p_.tube == "sampled";
   observe_ = p_.force_observer_s > 0;
   observe_min_ = p_.force_observer_use == "min";
+  push_turn_ = p_.push_shape == "turn";
   if (p_.push_candidate && p_.robust)
     throw ParamError("/push_candidate: only for the nominal prediction (robust: false)");
   if (p_.push_shape != "corner" && !p_.push_candidate)
@@ -230,12 +231,11 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
       break;
     }
   }
-  const bool turn = p_.push_shape == "turn";
-  if (turn) turn_schedule(u, push_steps);
+  if (push_turn_) turn_schedule(u, push_steps);
   const Evaluation ep =
-      turn ? evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, push_schedule_.data(),
-                           push_work_, push_steps, 3)
-           : evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps, push, push_work_, push_steps);
+      evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps,
+                    push_turn_ ? push_schedule_.data() : push, push_work_, push_steps,
+                    push_turn_ ? 3 : 0);
   if (ep.h_T < e.h_T) {
     std::swap(scratch_, push_work_);
     return ep;
@@ -256,7 +256,7 @@ bool BackupFilter::push_force(const double* x_hat, double* f, double* u) const {
 
 void BackupFilter::turn_schedule(const double* u, size_t steps) {
   static constexpr double kZero[3] = {0, 0, 0};
-  const double* d0 = observe_ && observer_.force() ? observer_.force() : kZero;
+  const double* d0 = observe_ ? observer_.force() : kZero;
   const double bound = unc_.max_force_n;
   double w[3];
   for (int a = 0; a < 3; ++a) w[a] = std::clamp(u[a] / kPushMinShare, -1.0, 1.0);

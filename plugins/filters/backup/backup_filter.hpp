@@ -345,7 +345,7 @@ class BackupFilter {
   // tube = sampled: per corner c (8), the disturbance corner (3) and the sign (-1, 0, 1) of
   // each state component's initial offset (n).
   std::vector<double> corner_force_, corner_sign_;
-  bool observe_ = false, observe_min_ = true;
+  bool observe_ = false, observe_min_ = true, push_turn_ = false;
   ForceObserver observer_;
   Work scratch_, best_, alt_, push_work_;
   std::vector<double> push_schedule_;  // push_shape turn (3 per step)
