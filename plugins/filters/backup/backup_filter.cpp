@@ -232,10 +232,9 @@ BackupFilter::Evaluation BackupFilter::evaluate(const double* x_hat, const doubl
     }
   }
   if (push_turn_) turn_schedule(u, push_steps);
-  const Evaluation ep =
-      evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps,
-                    push_turn_ ? push_schedule_.data() : push, push_work_, push_steps,
-                    push_turn_ ? 3 : 0);
+  const Evaluation ep = evaluate_once(x_hat, v_hold, t_hold, obs, exact_steps,
+                                      push_turn_ ? push_schedule_.data() : push, push_work_,
+                                      push_steps, push_turn_ ? 3 : 0);
   if (ep.h_T < e.h_T) {
     std::swap(scratch_, push_work_);
     return ep;
