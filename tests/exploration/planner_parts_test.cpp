@@ -291,6 +291,46 @@ TEST(StopRay, FreeRunEndsBeforeTheFirstCellNotKnownFree) {
   EXPECT_LT(d, 0.2);
 }
 
+// tube_run: rays beside the centre line end where they leave known free space; a ray that
+// starts outside it (a wall beside the vehicle) counts only once it has been in free space.
+TEST(StopRay, TubeRunEndsWhereTheSweptTubeLeavesKnownFreeSpace) {
+  const Vec3 from{0.1, 0.1, 0.1};  // the centre of cell (0, 0, 0)
+  const Vec3 ex{1, 0, 0};
+  HashGrid g(0.2);
+  // a gallery free for |y|, |z| <= 0.7 m (cells -3..3), x from 0 to 8 m
+  for (int x = 0; x < 40; ++x)
+    for (int y = -3; y <= 3; ++y)
+      for (int z = -3; z <= 3; ++z) g.set({x, y, z}, CellState::Free);
+  EXPECT_EQ(tube_run(g, from, ex, 0.45, 8, 6.0), 6.0);
+  // a cell never seen 0.45 m beside the line at x = 4.0-4.2 m: the centre line passes it, the
+  // tube does not (its +y ray is at y = 0.55, in cell 2, and meets it at x = 4.0)
+  g.set({20, 2, 0}, CellState::Unknown);
+  EXPECT_EQ(free_run(g, from, ex, 6.0), 6.0);
+  const double s = tube_run(g, from, ex, 0.45, 8, 6.0);
+  EXPECT_LE(s, 4.0 - 0.1);
+  EXPECT_GE(s, 4.0 - 0.1 - 0.1);
+  EXPECT_EQ(tube_run(g, from, ex, 0.45, 0, 6.0), 6.0);  // no rays: no tube
+  EXPECT_EQ(tube_run(g, from, ex, 0.2, 8, 6.0), 6.0);   // a thinner tube passes beside it
+  // backwards the gallery ends at x = 0: the tube's rays leave it a cell on
+  EXPECT_NEAR(tube_run(g, from, -1.0 * ex, 0.45, 8, 6.0), 0.1, 1e-9);
+  // flying 0.3 m from a wall (occupied at y = 0.6-0.8 m): the outer rays start in it and are
+  // not blocked by it; the inner ones (0.225 m) run in the free row beside it
+  HashGrid w(0.2);
+  for (int x = 0; x < 40; ++x)
+    for (int z = -3; z <= 3; ++z) {
+      for (int y = -3; y <= 2; ++y) w.set({x, y, z}, CellState::Free);
+      w.set({x, 3, z}, CellState::Occupied);
+    }
+  const Vec3 near_wall{0.1, 0.3, 0.1};
+  EXPECT_EQ(tube_run(w, near_wall, ex, 0.45, 8, 6.0), 6.0);
+  // ... and the wall closing in to y = 0.4 m from x = 5 m blocks the inner ring there
+  for (int x = 25; x < 40; ++x)
+    for (int z = -3; z <= 3; ++z) w.set({x, 2, z}, CellState::Occupied);
+  const double c = tube_run(w, near_wall, ex, 0.45, 8, 6.0);
+  EXPECT_LE(c, 4.9);
+  EXPECT_GE(c, 4.7);
+}
+
 // A cloud of points with a brute-force nearest(), as the host's obstacle index answers it.
 struct PointCloud {
   std::vector<double> xyz;

@@ -129,6 +129,40 @@ double free_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, doub
   return range_m;
 }
 
+double tube_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double radius_m,
+                int rays, double range_m) {
+  // an orthonormal pair across dir, from whichever axis is least along it
+  const Vec3 axis = std::abs(dir[2]) < 0.9 ? Vec3{0, 0, 1} : Vec3{1, 0, 0};
+  Vec3 a = cross(dir, axis);
+  a = (1.0 / norm(a)) * a;
+  const Vec3 b = cross(dir, a);
+  const double step = 0.5 * q.resolution();
+  double run = range_m;
+  for (int i = 0; i < 2 * rays; ++i) {
+    // the outer ring at radius_m, the inner one at half of it, turned by half a ray's angle
+    const bool inner = i >= rays;
+    const double phi = 2.0 * M_PI * ((i % rays) + (inner ? 0.5 : 0.0)) / rays;
+    const Vec3 start =
+        from + (inner ? 0.5 : 1.0) * radius_m * (std::cos(phi) * a + std::sin(phi) * b);
+    bool entered = false;
+    uint64_t last = ~0ull;
+    for (double s = 0; s <= run; s += step) {
+      const GridKey k = q.key(start + s * dir);
+      const uint64_t pk = pack(k);
+      if (pk == last) continue;
+      last = pk;
+      const bool free = q.state(k) == CellState::Free;
+      if (free) {
+        entered = true;
+      } else if (entered) {
+        run = std::max(0.0, s - step);  // the last sample in free space
+        break;
+      }
+    }
+  }
+  return run;
+}
+
 double cloud_run(const cavern_obstacles& cloud, const Vec3& from, const Vec3& dir, double radius_m,
                  double range_m, double min_step_m) {
   if (cloud.count == 0 || !cloud.nearest) return range_m;
@@ -551,6 +585,8 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
                            p_.stop_ray_buffer_m + r + map_->resolution();
       const Vec3 u = along_velocity ? (1.0 / vn) * vel : (1.0 / dn) * d;
       double run = free_run(*map_, pos, u, range) - r;
+      if (p_.stop_ray_tube_rays > 0)
+        run = std::min(run, tube_run(*map_, pos, u, r, p_.stop_ray_tube_rays, range));
       if (cloud && r > 0) run = std::min(run, cloud_run(*cloud, pos, u, r, range));
       if (run < range - r) {
         const double cap =

@@ -70,6 +70,11 @@ struct ExplorerParams {
   // of the velocity's: a slow vehicle's own stop is short, and the way it drifts (a force on a
   // hover) says nothing of where it is about to go.
   double stop_ray_command_below_mps = 0;
+  // Rays of the tube (session 36; 0 = off): the run is also at most tube_run(map, pos, the
+  // ray's direction, stop_ray_radius_m, stop_ray_tube_rays): a stop ends before the swept
+  // tube leaves known free space, not just before its centre line does. A surface that the
+  // scan has not yet seen beside the path (the VLP-16 sees +-15 deg) is unknown space there.
+  int stop_ray_tube_rays = 0;
   double min_speed_mps = 0.5;
   double replan_period_s = 10.0;
   double replan_near_end_m = 1.0;
@@ -198,6 +203,16 @@ size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m);
 // cell, that is not free (occupied or unknown), or range_m if there is none within it. The
 // cell holding `from` is not looked at (the vehicle is where it is).
 double free_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double range_m);
+
+// The least, over `rays` rays parallel to the unit vector `dir` at radius_m from `from`
+// (evenly spread around it) and `rays` more at radius_m / 2 (between them), of the distance along the ray from its start to the last sample
+// in free space before a cell that is not free, counted only once the ray has been in free
+// space: a ray that starts in a wall or in space not yet seen and stays there is not blocked,
+// one that leaves free space for it is. range_m if no ray is blocked within it. Samples every
+// half cell. This is the tube that a vehicle of that radius sweeps flying straight on; it
+// sees unknown space that the centre line (free_run) passes beside.
+double tube_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double radius_m,
+                int rays, double range_m);
 
 // The distance along the unit vector `dir` from `from` to the first point closer to the cloud
 // than radius_m, or than the clearance at `from` less kCloudRunTolerance if that is less (a

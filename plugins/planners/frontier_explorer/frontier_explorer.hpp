@@ -67,6 +67,11 @@
 //                                along the command's direction instead of the velocity's
 //                                (a hovering vehicle's velocity points where the force
 //                                pushes it, and its stop from there is short)
+//   stop_ray_tube_rays           integer in [0, 64], default 0 (off): rays parallel to the
+//                                stop's ray, stop_ray_radius_m from it; the run is also at
+//                                most where one of them leaves known free space, counted once
+//                                it has been in it (explorer.hpp: tube_run): the tube the stop
+//                                sweeps, not only its centre line, stays in known free space
 //   min_speed_mps         [m/s]  >= 0, default 0.5
 //   replan_period_s       [s]    > 0, default 10
 //   replan_near_end_m     [m]    >= 0, default 1
@@ -221,6 +226,7 @@ class FrontierExplorer {
     double stop_ray_buffer_m = 0.25;
     double stop_ray_radius_m = 0.45;
     double stop_ray_command_below_mps = 0;
+    int stop_ray_tube_rays = 0;
     double min_speed_mps = 0.5;
     double replan_period_s = 10.0;
     double replan_near_end_m = 1.0;

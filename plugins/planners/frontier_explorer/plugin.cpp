@@ -53,6 +53,10 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                "below this speed the stop's ray runs along the command instead of the "
                "velocity (0 = never)",
                non_negative()),
+        integer("stop_ray_tube_rays", &P::stop_ray_tube_rays, "",
+                "rays parallel to the stop's ray at stop_ray_radius_m around it; the stop also "
+                "ends before any of them leaves known free space (0 = off)",
+                Range{0, 64, false, false}),
         number("min_speed_mps", &P::min_speed_mps, "m/s", "speed floor while tracking",
                non_negative()),
         number("replan_period_s", &P::replan_period_s, "s", "replan when the path is older",
@@ -202,6 +206,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.stop_ray_buffer_m = p.stop_ray_buffer_m;
   e.stop_ray_radius_m = p.stop_ray_radius_m;
   e.stop_ray_command_below_mps = p.stop_ray_command_below_mps;
+  e.stop_ray_tube_rays = p.stop_ray_tube_rays;
   e.min_speed_mps = p.min_speed_mps;
   e.replan_period_s = p.replan_period_s;
   e.replan_near_end_m = p.replan_near_end_m;
