@@ -205,12 +205,12 @@ size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m);
 double free_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double range_m);
 
 // The least, over `rays` rays parallel to the unit vector `dir` at radius_m from `from`
-// (evenly spread around it) and `rays` more at radius_m / 2 (between them), of the distance along the ray from its start to the last sample
-// in free space before a cell that is not free, counted only once the ray has been in free
-// space: a ray that starts in a wall or in space not yet seen and stays there is not blocked,
-// one that leaves free space for it is. range_m if no ray is blocked within it. Samples every
-// half cell. This is the tube that a vehicle of that radius sweeps flying straight on; it
-// sees unknown space that the centre line (free_run) passes beside.
+// (evenly spread around it) and `rays` more at radius_m / 2 (between them), of the distance along
+// the ray from its start to the last sample in free space before a cell that is not free, counted
+// only once the ray has been in free space: a ray that starts in a wall or in space not yet seen
+// and stays there is not blocked, one that leaves free space for it is. range_m if no ray is
+// blocked within it. Samples every half cell. This is the tube that a vehicle of that radius sweeps
+// flying straight on; it sees unknown space that the centre line (free_run) passes beside.
 double tube_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double radius_m,
                 int rays, double range_m);
 
