@@ -245,6 +245,24 @@ TEST(Run, LogStateAppendsTheWholeStateByName) {
   }
 }
 
+// output.scans_from_s: the scans of a 10 Hz LIDAR before that time are not saved, the others
+// are, under their scan numbers (wall_dash, 1 s: a revolution takes 0.1 s, so scans 0..8
+// arrive at t = 0.1, 0.2, ... 0.9 s).
+TEST(Run, ScansFromLeavesOutTheEarlierScans) {
+  TempDir dir;
+  ASSERT_EQ(run_cavern("run '" + source_path("scenarios/wall_dash.json") + "' --out '" +
+                       (dir / "r") +
+                       "' --set /duration_s=1 --set /output/scan_every=1"
+                       " --set /output/scans_from_s=0.55 --quiet")
+                .code,
+            0);
+  std::set<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "r/scans"))
+    names.insert(e.path().filename().string());
+  EXPECT_EQ(names, (std::set<std::string>{"scan_000005.ply", "scan_000006.ply", "scan_000007.ply",
+                                          "scan_000008.ply"}));
+}
+
 // barrier_negative_share: the share of control ticks with h_T < 0 (the timeseries logs every
 // tick at 100 Hz), null without a filter that reports h_T. wall_dash's first second behind the
 // robust backup: h_T goes below 0 once the pitched fan has put the floor in the cloud.

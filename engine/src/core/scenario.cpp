@@ -96,6 +96,10 @@ const ParamTable<OutputConfig>& output_table() {
              Range{0, 10000, true, false}),
       integer("scan_every", &OutputConfig::scan_every, "", "save every N-th scan (0: none)",
               between(0, 1e9)),
+      number("scans_from_s", &OutputConfig::scans_from_s, "s",
+             "save scans only from this simulated time on (look at one event without saving "
+             "the whole run)",
+             Range{0, 1e9, false, false}),
       integer("traj_every", &OutputConfig::traj_every, "",
               "save the filter's predicted trajectory every N control ticks (0: none)",
               between(0, 1e9)),

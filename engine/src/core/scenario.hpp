@@ -60,6 +60,7 @@ struct StopConfig {
 struct OutputConfig {
   double log_rate_hz = 50.0;
   int scan_every = 10;  // save every N-th scan as PLY (0 = none)
+  double scans_from_s = 0;  // scans taken before this simulated time are not saved
   int traj_every = 10;  // save the filter's backup trajectory every N control ticks (0 = none)
   bool log_state = false;  // append the plant's whole state (state.<name>) to timeseries.csv
 };

@@ -471,7 +471,8 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt, const PluginRe
       const long tick = step / ratio;
       for (size_t i = 0; i < n; ++i) xhat[i] = x[i] + eproc[i].step(rng_est);
       const cavern_scan* scan = sensing->poll_scan(t);
-      if (scan && sc.output.scan_every > 0 && (sensing->scans() - 1) % sc.output.scan_every == 0) {
+      if (scan && sc.output.scan_every > 0 && t >= sc.output.scans_from_s &&
+          (sensing->scans() - 1) % sc.output.scan_every == 0) {
         double c0 = process_cpu_s();
         char name[64];
         std::snprintf(name, sizeof name, "scan_%06ld.ply", sensing->scans() - 1);
