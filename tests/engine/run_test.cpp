@@ -250,12 +250,12 @@ TEST(Run, LogStateAppendsTheWholeStateByName) {
 // arrive at t = 0.1, 0.2, ... 0.9 s).
 TEST(Run, ScansFromLeavesOutTheEarlierScans) {
   TempDir dir;
-  ASSERT_EQ(run_cavern("run '" + source_path("scenarios/wall_dash.json") + "' --out '" +
-                       (dir / "r") +
-                       "' --set /duration_s=1 --set /output/scan_every=1"
-                       " --set /output/scans_from_s=0.55 --quiet")
-                .code,
-            0);
+  ASSERT_EQ(
+      run_cavern("run '" + source_path("scenarios/wall_dash.json") + "' --out '" + (dir / "r") +
+                 "' --set /duration_s=1 --set /output/scan_every=1"
+                 " --set /output/scans_from_s=0.55 --quiet")
+          .code,
+      0);
   std::set<std::string> names;
   for (const auto& e : std::filesystem::directory_iterator(dir / "r/scans"))
     names.insert(e.path().filename().string());
