@@ -74,6 +74,7 @@ struct ExplorerParams {
   // ray's direction, stop_ray_radius_m, stop_ray_tube_rays): a stop ends before the swept
   // tube leaves known free space, not just before its centre line does. A surface that the
   // scan has not yet seen beside the path (the VLP-16 sees +-15 deg) is unknown space there.
+  // (Session 36 found the paper cave's closest passes were not such surfaces: README.)
   int stop_ray_tube_rays = 0;
   double min_speed_mps = 0.5;
   double replan_period_s = 10.0;

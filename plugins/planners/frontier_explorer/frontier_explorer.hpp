@@ -68,10 +68,12 @@
 //                                (a hovering vehicle's velocity points where the force
 //                                pushes it, and its stop from there is short)
 //   stop_ray_tube_rays           integer in [0, 64], default 0 (off): rays parallel to the
-//                                stop's ray, stop_ray_radius_m from it; the run is also at
-//                                most where one of them leaves known free space, counted once
-//                                it has been in it (explorer.hpp: tube_run): the tube the stop
-//                                sweeps, not only its centre line, stays in known free space
+//                                stop's ray, stop_ray_radius_m from it, and as many at half
+//                                that; the run is also at most where one of them leaves known
+//                                free space, counted once it has been in it (explorer.hpp:
+//                                tube_run): the tube the stop sweeps, not only its centre
+//                                line, stays in known free space (session 36: no better in
+//                                the paper cave, README)
 //   min_speed_mps         [m/s]  >= 0, default 0.5
 //   replan_period_s       [s]    > 0, default 10
 //   replan_near_end_m     [m]    >= 0, default 1
