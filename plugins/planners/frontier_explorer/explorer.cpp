@@ -90,6 +90,29 @@ bool Explorer::blacklisted(const Vec3& c) const {
   return false;
 }
 
+namespace {
+
+// The cells along from + s dir for s = s0, s0 + half a cell, ... up to range_m, each visited
+// once per run of samples that fall in it (a run in the cell packed as `skip` is not visited
+// at the start); visit(key, packed key, s) returns true to stop there. Returns that s, or a
+// negative value when the march ends without stopping.
+template <class Visit>
+double march(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double s0, double range_m,
+             uint64_t skip, Visit&& visit) {
+  const double step = 0.5 * q.resolution();
+  uint64_t last = skip;
+  for (double s = s0; s <= range_m; s += step) {
+    const GridKey k = q.key(from + s * dir);
+    const uint64_t pk = pack(k);
+    if (pk == last) continue;
+    last = pk;
+    if (visit(k, pk, s)) return s;
+  }
+  return -1;
+}
+
+}  // namespace
+
 size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m) {
   constexpr int kAzimuths = 32;
   constexpr double kElevationsDeg[] = {-10.0, 0.0, 10.0};
@@ -100,16 +123,11 @@ size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m) {
     for (int a = 0; a < kAzimuths; ++a) {
       const double az = 2.0 * M_PI * a / kAzimuths;
       const Vec3 d{std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)};
-      uint64_t last = ~0ull;
-      for (double s = step; s <= range_m; s += step) {
-        const GridKey k = q.key(from + s * d);
-        const uint64_t pk = pack(k);
-        if (pk == last) continue;
-        last = pk;
+      march(q, from, d, step, range_m, ~0ull, [&](const GridKey& k, uint64_t pk, double) {
         const CellState st = q.state(k);
-        if (st == CellState::Occupied) break;
         if (st == CellState::Unknown) seen.push_back(pk);
-      }
+        return st == CellState::Occupied;
+      });
     }
   }
   std::sort(seen.begin(), seen.end());
@@ -118,15 +136,11 @@ size_t view_gain(const OccupancyQuery& q, const Vec3& from, double range_m) {
 
 double free_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double range_m) {
   const double step = 0.5 * q.resolution();
-  uint64_t last = pack(q.key(from));  // the start cell is not looked at
-  for (double s = step; s <= range_m; s += step) {
-    const GridKey k = q.key(from + s * dir);
-    const uint64_t pk = pack(k);
-    if (pk == last) continue;
-    last = pk;
-    if (q.state(k) != CellState::Free) return s - step;  // the last sample in free space
-  }
-  return range_m;
+  // the start cell is not looked at
+  const double s =
+      march(q, from, dir, step, range_m, pack(q.key(from)),
+            [&](const GridKey& k, uint64_t, double) { return q.state(k) != CellState::Free; });
+  return s < 0 ? range_m : s - step;  // the last sample in free space
 }
 
 double tube_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, double radius_m,
@@ -145,20 +159,14 @@ double tube_run(const OccupancyQuery& q, const Vec3& from, const Vec3& dir, doub
     const Vec3 start =
         from + (inner ? 0.5 : 1.0) * radius_m * (std::cos(phi) * a + std::sin(phi) * b);
     bool entered = false;
-    uint64_t last = ~0ull;
-    for (double s = 0; s <= run; s += step) {
-      const GridKey k = q.key(start + s * dir);
-      const uint64_t pk = pack(k);
-      if (pk == last) continue;
-      last = pk;
-      const bool free = q.state(k) == CellState::Free;
-      if (free) {
+    const double s = march(q, start, dir, 0.0, run, ~0ull, [&](const GridKey& k, uint64_t, double) {
+      if (q.state(k) == CellState::Free) {
         entered = true;
-      } else if (entered) {
-        run = std::max(0.0, s - step);  // the last sample in free space
-        break;
+        return false;
       }
-    }
+      return entered;
+    });
+    if (s >= 0) run = std::max(0.0, s - step);  // the last sample in free space
   }
   return run;
 }
