@@ -584,6 +584,43 @@ TEST(ClosedLoop, PaperModeBarrierAtTicks) {
   EXPECT_GT(st.ticks_negative, 0);
 }
 
+// The rate look-ahead (rate_lookahead_s) on the same dash: Eq. 23 on h_T extrapolated 0.2 s
+// ahead at its rate over 0.1 s. It gives way earlier while h_T falls fast. With no force no
+// tick ends with h_T < 0, where the paper's law has some (PaperModeBarrierAtTicks); under a
+// 1 N push towards the wall until 2.5 s (through the stop; the nominal prediction does not
+// know of it) the paper's law hits the wall and the look-ahead keeps h_T >= 0. A push that
+// outlasts the stop drifts both into the wall (stop_hover has no integral action: see the
+// retreat and observer tests). Hovering, h_T does not fall, and it is the paper's law.
+TEST(ClosedLoop, RateLookaheadBrakesEarlierWhileTheBarrierFalls) {
+  filters::BackupParams paper, rate;
+  rate.rate_lookahead_s = 0.2;
+  for (double force : {0.0, 1.0}) {
+    const RunStats a = dash(paper, force, 2.5), b = dash(rate, force, 2.5);
+    std::printf("%.0f N until 2.5 s: paper min h_T %.4f (%d ticks < 0), clearance %.3f m; "
+                "rate look-ahead min h_T %.4f (%d), clearance %.3f m\n",
+                force, a.min_h_T, a.ticks_negative, a.min_clearance, b.min_h_T,
+                b.ticks_negative, b.min_clearance);
+    EXPECT_GT(a.ticks_negative, 0);
+    EXPECT_EQ(b.ticks_negative, 0);
+    EXPECT_FALSE(b.collided);
+    EXPECT_EQ(a.collided, force > 0);
+  }
+  // hovering 1.5 m from the wall, commanded to stay: the same run with and without
+  const RunStats c = dash(paper, 0.0, 1e9, kWallX - 1.5, 0.0);
+  const RunStats d = dash(rate, 0.0, 1e9, kWallX - 1.5, 0.0);
+  EXPECT_EQ(c.min_h_T, d.min_h_T);
+  EXPECT_EQ(c.final_x, d.final_x);
+}
+
+TEST(Backup, RateWindowMustCoverAControlPeriod) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupParams p;
+  p.rate_lookahead_s = 0.2;
+  p.rate_window_s = 0.001;
+  EXPECT_THROW(filters::BackupFilter(p, quad_predictor(q, bk), kUnc, 0.01), ParamError);
+}
+
 // The paper cave's closest approaches to the cloud (session 32): hovering in a passage 1.4 m
 // wide, held by the backup filter under the 1 N force, the vehicle swung from wall to wall
 // with geofence pushing it. Here: quadrotor16 with the cave's vehicle params (integral gains,

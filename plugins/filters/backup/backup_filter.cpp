@@ -78,6 +78,12 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
         number("push_tau_s", &P::push_tau_s, "s",
                "push_shape turn: the force's correlation time (the scenario's correlation_s)",
                positive()),
+        number("rate_lookahead_s", &P::rate_lookahead_s, "s",
+               "> 0: Eq. 23 on h_T extrapolated this far ahead at the rate it fell over "
+               "rate_window_s (0 = the paper's law)",
+               between(0.0, 5.0)),
+        number("rate_window_s", &P::rate_window_s, "s",
+               "rate_lookahead_s: the window over which h_T's rate is taken", between(0.0, 5.0)),
     };
     return tt;
   }();
@@ -131,6 +137,11 @@ void BackupFilter::init() {
   observe_ = p_.force_observer_s > 0;
   observe_min_ = p_.force_observer_use == "min";
   push_turn_ = p_.push_shape == "turn";
+  if (p_.rate_lookahead_s > 0) {
+    const long m = std::lround(p_.rate_window_s / control_dt_);
+    if (m < 1) throw ParamError("/rate_window_s: must be at least one control period");
+    rate_hist_.assign(static_cast<size_t>(m), NAN);
+  }
   if (p_.push_candidate && p_.robust)
     throw ParamError("/push_candidate: only for the nominal prediction (robust: false)");
   if (p_.push_shape != "corner" && !p_.push_candidate)
@@ -432,6 +443,17 @@ double BackupFilter::committed_tail(double t, const cavern_obstacles* obs, size_
   return with_backup_set(h_min, committed_.ev.h_b);
 }
 
+double BackupFilter::rate_extrapolated(double h) {
+  if (rate_hist_.empty()) return h;
+  const size_t m = rate_hist_.size();
+  const double old = rate_hist_[rate_next_];  // m ticks ago
+  rate_hist_[rate_next_] = h;
+  rate_next_ = (rate_next_ + 1) % m;
+  if (!std::isfinite(old) || !std::isfinite(h)) return h;  // NaN: not yet m ticks
+  const double rate = (h - old) / (static_cast<double>(m) * control_dt_);
+  return rate < 0 ? h + p_.rate_lookahead_s * rate : h;
+}
+
 void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& out) {
   if (in.state_dim != pred_.n())
     throw std::runtime_error("backup filter: state_dim differs from the prediction model");
@@ -451,7 +473,7 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   std::swap(best_, scratch_);
   // The sound law's reserve start shifts h_T by the reserve (h_T - 0.0 is h_T, bit for bit).
   const double shift = reserve_start_ ? p_.sound_tolerance_m : 0.0;
-  double lambda = blend_lambda(ev.h_T - shift, p_.delta_m);
+  double lambda = blend_lambda(rate_extrapolated(ev.h_T) - shift, p_.delta_m);
 
   if (sound_) {
     double v[4];

@@ -125,6 +125,10 @@
 //                                        from the start of the stop) | "turn" (the observed
 //                                        force turning towards it, see below)
 //  push_tau_s             s     0.5      push_shape turn: the force's correlation time
+//  rate_lookahead_s       s     0        > 0: Eq. 23 is applied to h_T extrapolated this far
+//                                        ahead at the rate it fell over rate_window_s (see
+//                                        below; 0 = off, the paper's law)
+//  rate_window_s          s     0.1      rate_lookahead_s: the window of the rate
 //  tube                   -     "interval" robust: "interval" (the rigorous open-loop
 //                                        enclosure) | "sampled" (closed-loop corner runs, a
 //                                        heuristic: see below)
@@ -196,6 +200,17 @@
 // with d0 the observer's estimate (0 without it), over the same steps as the corner push. It
 // starts where the observer is, reaches the corner after about tau, and is continuous in the
 // velocity's direction (the corner's sign flips are not). A heuristic like the corner.
+// rate_lookahead_s > 0 (session 37). In the paper cave the closest passes came while h_T fell
+// at 1-2.5 m/s towards a wall the scans had shown for seconds, with Eq. 23's lambda >= 0.85
+// until h_T < 0.2 m (delta_m 0.3); the vehicle's lag then took h_T below 0 (session 36).
+// With the look-ahead, lambda = Eq. 23 of min(h_T, h_T + tau dh_T/dt), tau = rate_lookahead_s,
+// dh_T/dt = (h_T(t) - h_T(t - w)) / w over w = rate_window_s of the pure backup's h_T (both
+// finite; else no look-ahead at that tick). It brakes in proportion to how fast h_T is
+// falling, so a margin is paid only while approaching, not while flying along a wall (a
+// static hard_margin_m is paid everywhere). A fall of h_T when a new scan shows a nearer point
+// counts as a fast approach for w seconds. With the sound mode it lowers the starting lambda
+// (the top of the bisection). A heuristic: it changes when the blend gives way, not what the
+// sound mode certifies.
 // Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
 // the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
 // position boxes (robust) or points.
@@ -236,6 +251,8 @@ struct BackupParams {
   bool push_candidate = false;
   std::string push_shape = "corner";
   double push_tau_s = 0.5;
+  double rate_lookahead_s = 0.0;
+  double rate_window_s = 0.1;
 };
 
 // Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).
@@ -349,6 +366,12 @@ class BackupFilter {
   ForceObserver observer_;
   Work scratch_, best_, alt_, push_work_;
   std::vector<double> push_schedule_;  // push_shape turn (3 per step)
+  // rate_lookahead_s: the pure backup's h_T of the last rate_window_s / control_dt ticks (a
+  // ring, oldest at rate_next_; NaN until recorded).
+  std::vector<double> rate_hist_;
+  size_t rate_next_ = 0;
+  // Eq. 23's argument with the rate look-ahead: min(h, h + tau dh/dt); records h.
+  double rate_extrapolated(double h);
   Work committed_;  // sound, committed: the last accepted trajectory
   bool has_commit_ = false;
   double commit_t_ = 0;           // the tick time it was accepted at
