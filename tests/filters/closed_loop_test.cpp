@@ -596,10 +596,11 @@ TEST(ClosedLoop, RateLookaheadBrakesEarlierWhileTheBarrierFalls) {
   rate.rate_lookahead_s = 0.2;
   for (double force : {0.0, 1.0}) {
     const RunStats a = dash(paper, force, 2.5), b = dash(rate, force, 2.5);
-    std::printf("%.0f N until 2.5 s: paper min h_T %.4f (%d ticks < 0), clearance %.3f m; "
-                "rate look-ahead min h_T %.4f (%d), clearance %.3f m\n",
-                force, a.min_h_T, a.ticks_negative, a.min_clearance, b.min_h_T,
-                b.ticks_negative, b.min_clearance);
+    std::printf(
+        "%.0f N until 2.5 s: paper min h_T %.4f (%d ticks < 0), clearance %.3f m; "
+        "rate look-ahead min h_T %.4f (%d), clearance %.3f m\n",
+        force, a.min_h_T, a.ticks_negative, a.min_clearance, b.min_h_T, b.ticks_negative,
+        b.min_clearance);
     EXPECT_GT(a.ticks_negative, 0);
     EXPECT_EQ(b.ticks_negative, 0);
     EXPECT_FALSE(b.collided);
