@@ -210,7 +210,10 @@
 // static hard_margin_m is paid everywhere). A fall of h_T when a new scan shows a nearer point
 // counts as a fast approach for w seconds. With the sound mode it lowers the starting lambda
 // (the top of the bisection). A heuristic: it changes when the blend gives way, not what the
-// sound mode certifies.
+// sound mode certifies. Measured (README, session 37): on the command-ray small-cave stack,
+// 0.2 s kept 0.2 m from the cloud on six seeds of six (two of six without it) at no extra
+// CPU, and with the sound law at the 0.2 m margin the barrier positive on six of six (five
+// without it), exploring faster; alone in the paper cave it did not keep 0.2 m.
 // Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
 // the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
 // position boxes (robust) or points.
