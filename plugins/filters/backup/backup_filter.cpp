@@ -446,9 +446,9 @@ double BackupFilter::committed_tail(double t, const cavern_obstacles* obs, size_
 double BackupFilter::rate_extrapolated(double h) {
   if (rate_hist_.empty()) return h;
   const size_t m = rate_hist_.size();
-  const double old = rate_hist_[rate_next_];  // m ticks ago
-  rate_hist_[rate_next_] = h;
-  rate_next_ = (rate_next_ + 1) % m;
+  double& slot = rate_hist_[static_cast<size_t>(tick_) % m];  // called once per tick
+  const double old = slot;                                    // m ticks ago
+  slot = h;
   if (!std::isfinite(old) || !std::isfinite(h)) return h;  // NaN: not yet m ticks
   const double rate = (h - old) / (static_cast<double>(m) * control_dt_);
   return rate < 0 ? h + p_.rate_lookahead_s * rate : h;

@@ -370,9 +370,8 @@ class BackupFilter {
   Work scratch_, best_, alt_, push_work_;
   std::vector<double> push_schedule_;  // push_shape turn (3 per step)
   // rate_lookahead_s: the pure backup's h_T of the last rate_window_s / control_dt ticks (a
-  // ring, oldest at rate_next_; NaN until recorded).
+  // ring indexed by tick_ % size, NaN until recorded).
   std::vector<double> rate_hist_;
-  size_t rate_next_ = 0;
   // Eq. 23's argument with the rate look-ahead: min(h, h + tau dh/dt); records h.
   double rate_extrapolated(double h);
   Work committed_;  // sound, committed: the last accepted trajectory
