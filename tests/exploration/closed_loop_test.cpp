@@ -864,9 +864,21 @@ TEST(ClosedLoop, StopRayLimitKeepsAStopInsideAtATurnTakenWithLag) {
         "coverage %.3f, done at %.1f s, min clearance %.3f, capped steps %s\n",
         decel, sw.worst, sw.vmax, o.coverage, o.t_done, o.min_clearance,
         o.diagnostics["planning"]["stop_ray_capped_steps"].dump().c_str());
-    return std::array<double, 4>{sw.worst, sw.vmax, o.coverage, o.min_clearance};
+    // the speed breakdown: shares that add up to 1, and the stop ray named exactly where it
+    // set the speed
+    const auto& lim = o.diagnostics["speed_limits"];
+    double share = 0;
+    for (const auto& [name, e] : lim.items()) share += e["share"].get<double>();
+    EXPECT_NEAR(share, 1.0, 1e-9);
+    EXPECT_EQ(lim["stop_ray"]["steps"], o.diagnostics["planning"]["stop_ray_capped_steps"]);
+    EXPECT_GT(lim["max"]["steps"].get<size_t>(), 0u);  // the straight, at the cap
+    EXPECT_NEAR(lim["max"]["mean_mps"].get<double>(), 5.0, 1e-12);
+    return std::array<double, 5>{sw.worst, sw.vmax, o.coverage, o.min_clearance,
+                                 lim["stop_ray"]["share"].get<double>()};
   };
   const auto off = run(0), on = run(3);
+  EXPECT_EQ(off[4], 0.0);  // no stop ray, never named
+  EXPECT_GT(on[4], 0.0);
   EXPECT_GT(off[1], 4.5);  // the straight is flown at speed
   EXPECT_GT(off[0], 0.2);  // a stop from there would cross the outer wall
   EXPECT_LT(off[3], 0.0);  // and the point does leave the corridor at the turn

@@ -564,7 +564,10 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     cmd.done = true;
     return cmd;
   }
-  if (!has_path_ || tracker_.empty()) return cmd;  // hover while waiting for a path
+  if (!has_path_ || tracker_.empty()) {  // hover while waiting for a path
+    speed_limits_.add(SpeedLimit::NoPath, 0.0);
+    return cmd;
+  }
   // the tracker was updated at pos above unless a replan has just reset it
   const Vec3 carrot = why != ReplanReason::None
                           ? tracker_.update(pos, p_.carrot_distance_m, 6.0, p_.carrot_max_chord_m)
@@ -573,15 +576,23 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
   const double dn = norm(d);
   if (dn > 1e-3) {
     const double left = tracker_.remaining_m();
-    double speed = std::min(p_.max_speed_mps, std::max(p_.min_speed_mps, p_.approach_gain * left));
-    speed = std::min(speed, p_.carrot_gain * dn + p_.min_speed_mps);
+    double speed = p_.max_speed_mps;
+    SpeedLimit bind = SpeedLimit::Max;
+    const auto limit = [&](double cap, SpeedLimit cause) {
+      if (cap < speed) {
+        speed = cap;
+        bind = cause;
+      }
+    };
+    limit(std::max(p_.min_speed_mps, p_.approach_gain * left), SpeedLimit::Approach);
+    limit(p_.carrot_gain * dn + p_.min_speed_mps, SpeedLimit::Carrot);
     if (p_.max_lateral_accel_mps2 > 0) {
       // look as far ahead as a stop from the speed cap takes, plus the carrot distance
       const double horizon = p_.max_speed_mps * p_.max_speed_mps / (2 * p_.max_decel_mps2) +
                              p_.carrot_distance_m;
-      speed = std::min(speed, std::max(p_.min_speed_mps,
-                                       tracker_.bend_speed_limit(p_.max_lateral_accel_mps2,
-                                                                 p_.max_decel_mps2, horizon)));
+      limit(std::max(p_.min_speed_mps, tracker_.bend_speed_limit(p_.max_lateral_accel_mps2,
+                                                                 p_.max_decel_mps2, horizon)),
+            SpeedLimit::Bend);
     }
     const double vn = norm(vel);
     const bool along_velocity = vn > 1e-3 && vn >= p_.stop_ray_command_below_mps;
@@ -599,12 +610,11 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
       if (run < range - r) {
         const double cap =
             std::max(p_.min_speed_mps, stop_speed_cap(run - p_.stop_ray_buffer_m, a, lag));
-        if (cap < speed) {
-          speed = cap;
-          ++stop_ray_capped_;
-        }
+        if (cap < speed) ++stop_ray_capped_;
+        limit(cap, SpeedLimit::StopRay);
       }
     }
+    speed_limits_.add(bind, speed);
     for (int a = 0; a < 3; ++a) cmd.v[a] = speed * d[a] / dn;
   }
   if (p_.yaw_to_heading && std::hypot(cmd.v[0], cmd.v[1]) > 0.3) {
@@ -612,6 +622,21 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
     cmd.v[3] = std::clamp(p_.yaw_gain * err, -p_.max_yaw_rate, p_.max_yaw_rate);
   }
   return cmd;
+}
+
+void SpeedLimitTally::diagnostics(nlohmann::json& j) const {
+  static const char* const names[kSpeedLimits] = {"max",  "approach", "carrot",
+                                                   "bend", "stop_ray", "no_path"};
+  size_t total = 0;
+  for (size_t n : steps) total += n;
+  nlohmann::json out = nlohmann::json::object();
+  for (int k = 0; k < kSpeedLimits; ++k) {
+    const double n = static_cast<double>(steps[k]);
+    out[names[k]] = {{"steps", steps[k]},
+                     {"share", total > 0 ? n / static_cast<double>(total) : 0.0},
+                     {"mean_mps", steps[k] > 0 ? speed_sum[k] / n : 0.0}};
+  }
+  j["speed_limits"] = std::move(out);
 }
 
 std::string Explorer::diagnostics_json() const {
@@ -665,6 +690,7 @@ std::string Explorer::diagnostics_json() const {
           {l.t, l.what, l.at[0], l.at[1], l.at[2], l.n, l.cpu_ms, l.cluster_ms, l.expansions});
     j["replan_log"] = std::move(log);
   }
+  speed_limits_.diagnostics(j);
   tally_.diagnostics(*map_, j);
   j["mapping"]["frontier_cpu_s"] = frontier_cpu_s_;
   return j.dump();

@@ -184,6 +184,25 @@ enum class ReplanReason { None, Initial, NearEnd, Stale, Blocked, Retry, Stalled
 inline constexpr int kReplanReasons = 8;
 const char* to_string(ReplanReason r);
 
+// What set the commanded speed at a step (diagnostics "speed_limits"): the cap, the approach
+// to the spline's end, the carrot, the bend limit, the stop ray; or no path (a hover while
+// waiting for one). Where two limits give the same speed, the first in this order is named.
+enum class SpeedLimit { Max, Approach, Carrot, Bend, StopRay, NoPath };
+inline constexpr int kSpeedLimits = 6;
+
+// Steps and the sum of the commanded speed, by the limit that set it: where the desired speed
+// of a run goes (a mean desired speed below the cap is the sum of these).
+struct SpeedLimitTally {
+  size_t steps[kSpeedLimits] = {};
+  double speed_sum[kSpeedLimits] = {};
+  void add(SpeedLimit why, double speed) {
+    ++steps[static_cast<int>(why)];
+    speed_sum[static_cast<int>(why)] += speed;
+  }
+  // j["speed_limits"][name] = {"steps", "share" (of all steps counted), "mean_mps"}
+  void diagnostics(nlohmann::json& j) const;
+};
+
 // The replanning rule on its own (tests): which trigger fires, in priority order
 // blocked > near_end > stale (step() then checks stalled, stuck and after_resolved, in that
 // order).
@@ -329,6 +348,7 @@ class Explorer {
   size_t astar_calls_ = 0, astar_expansions_ = 0;
   size_t gain_evals_ = 0;  // view_gain calls (gain_weight)
   size_t stop_ray_capped_ = 0;  // steps at which the stop-ray limit set the speed
+  SpeedLimitTally speed_limits_;
   // defer_cluster_size: replans that put some cluster behind the others, and targets taken
   // from the deferred ones (nothing else left)
   size_t deferring_replans_ = 0, deferred_taken_ = 0, tour_changed_first_ = 0;
