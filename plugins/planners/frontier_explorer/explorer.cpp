@@ -626,7 +626,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
 
 void SpeedLimitTally::diagnostics(nlohmann::json& j) const {
   static const char* const names[kSpeedLimits] = {"max",  "approach", "carrot",
-                                                   "bend", "stop_ray", "no_path"};
+                                                  "bend", "stop_ray", "no_path"};
   size_t total = 0;
   for (size_t n : steps) total += n;
   nlohmann::json out = nlohmann::json::object();
