@@ -478,6 +478,67 @@ TEST(AStar, PathKeepsClearance) {
   EXPECT_FALSE(a2.plan(s, goal).found);
 }
 
+// shortcut_path pulls A*'s zig-zags straight round the pillar: every point of the pulled
+// polyline keeps the clearance (less a cell's half-diagonal: segment_clear checks the cells
+// a segment passes), it is no longer than the grid path, and its spline's sharpest bend
+// allows a higher speed than the grid path's spline does. A run too short for any shortcut
+// gives back the grid path itself.
+TEST(AStar, ShortcutPathIsStraightAndKeepsClearance) {
+  std::vector<GridKey> occ;
+  const HashGrid g = pillar_room(14, &occ);
+  AStarParams p;
+  p.clearance_m = 0.45;
+  p.start_relax_m = 0;
+  p.goal_relax_m = 0;
+  p.goal_tolerance_m = 0;
+  AStar a(g, p);
+  const auto r = a.plan(g.center({2, 2, 3}), g.center({27, 4, 7}));
+  ASSERT_TRUE(r.found);
+  const std::vector<Vec3> pulled = shortcut_path(a, r.path, 20.0, g.resolution());
+  auto length = [](const std::vector<Vec3>& v) {
+    double l = 0;
+    for (size_t i = 1; i < v.size(); ++i) l += dist(v[i - 1], v[i]);
+    return l;
+  };
+  auto min_distance = [&](const std::vector<Vec3>& v) {
+    double d = 1e9;
+    for (size_t i = 1; i < v.size(); ++i)
+      for (int k = 0; k <= 20; ++k) {
+        const Vec3 q = v[i - 1] + (k / 20.0) * (v[i] - v[i - 1]);
+        for (const auto& o : occ) d = std::min(d, cell_distance(g, q, o));
+      }
+    return d;
+  };
+  // the time to fly the path's spline at the bend limit (4 m/s^2 lateral, 3 m/s^2 braking,
+  // 5 m/s at most), as the explorer's speed profile does
+  auto flight_s = [](const std::vector<Vec3>& v) {
+    CarrotTracker c;
+    c.reset(catmull_rom(thin_path(v, 1.0, 0.15), 0.1));
+    const std::vector<SplineSample> sm = c.samples();
+    double t = 0;
+    for (size_t i = 1; i < sm.size(); ++i) {
+      c.update(sm[i].p, 2.0);
+      t += (sm[i].s - sm[i - 1].s) / std::min(5.0, c.bend_speed_limit(4.0, 3.0, 6.0));
+    }
+    return t;
+  };
+  ASSERT_EQ(pulled.front(), r.path.front());
+  ASSERT_EQ(pulled.back(), r.path.back());
+  EXPECT_GE(min_distance(pulled), p.clearance_m - std::sqrt(3.0) * 0.1);
+  EXPECT_LE(length(pulled), length(r.path) + 1e-9);
+  const double t_grid = flight_s(r.path), t_pulled = flight_s(pulled);
+  std::printf("grid path %.2f m, %.2f s at the bend limit; pulled %.2f m, %.2f s\n",
+              length(r.path), t_grid, length(pulled), t_pulled);
+  EXPECT_LT(t_pulled, 0.85 * t_grid);
+  // no run: one step of the path at a time, every grid point kept
+  const std::vector<Vec3> same = shortcut_path(a, r.path, 0.01, g.resolution());
+  size_t j = 0;
+  for (const Vec3& q : same)
+    if (j < r.path.size() && dist(q, r.path[j]) < 1e-12) ++j;
+  EXPECT_EQ(j, r.path.size());
+  EXPECT_NEAR(length(same), length(r.path), 1e-9);
+}
+
 // With relaxed_start_tight the relaxed clearance near the start lets a vehicle close to a
 // wall leave, but costs as a tight cell does: a start 0.5 m from the pillar's side, within
 // start_relax_m of its end, goes round the end at the full clearance, where at full cost

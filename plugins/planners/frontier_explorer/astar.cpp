@@ -100,6 +100,46 @@ int AStar::clearance_class(const GridKey& k, bool relaxed) {
   return cls;
 }
 
+bool AStar::segment_clear(const Vec3& a, const Vec3& b) {
+  const double len = dist(a, b);
+  const int n = std::max(1, static_cast<int>(std::ceil(len / (0.25 * q_.resolution()))));
+  GridKey last{};
+  for (int i = 0; i <= n; ++i) {
+    const GridKey k = q_.key(a + (static_cast<double>(i) / n) * (b - a));
+    if (i > 0 && k == last) continue;
+    last = k;
+    const uint8_t bits = state_bits(k);
+    if (static_cast<CellState>(bits & 3) != CellState::Free || (bits & 4)) return false;
+    if (clearance_class(k) != 2) return false;
+  }
+  return true;
+}
+
+std::vector<Vec3> shortcut_path(AStar& astar, const std::vector<Vec3>& path, double max_run_m,
+                                double step) {
+  std::vector<Vec3> out;
+  if (path.empty()) return out;
+  out.push_back(path[0]);
+  size_t i = 0;
+  while (i + 1 < path.size()) {
+    size_t j = i + 1;  // one step of the path is always taken
+    double run = dist(path[i], path[j]);
+    while (j + 1 < path.size()) {
+      const double next = run + dist(path[j], path[j + 1]);
+      if (next > max_run_m || !astar.segment_clear(path[i], path[j + 1])) break;
+      run = next;
+      ++j;
+    }
+    const double len = dist(path[i], path[j]);
+    const int n = std::max(1, static_cast<int>(std::floor(len / step)));
+    for (int s = 1; s < n; ++s)
+      out.push_back(path[i] + (static_cast<double>(s) / n) * (path[j] - path[i]));
+    out.push_back(path[j]);
+    i = j;
+  }
+  return out;
+}
+
 int AStar::traversable(const GridKey& k, const Vec3& start, const std::vector<Vec3>& goals) {
   const uint8_t bits = state_bits(k);
   const CellState s = static_cast<CellState>(bits & 3);

@@ -79,6 +79,9 @@ class AStar {
   // (never when relaxed), 0 otherwise.
   int clearance_class(const GridKey& k, bool relaxed = false);
   bool clear(const GridKey& k, bool relaxed = false) { return clearance_class(k, relaxed) == 2; }
+  // Line of sight for shortcut_path: every cell the segment a-b passes (sampled every quarter
+  // cell) is known free, not a no-go cell, and has the full clearance (class 2).
+  bool segment_clear(const Vec3& a, const Vec3& b);
 
  private:
   // 0 = blocked, 1 = tight, 2 = clear; unknown cells are allowed near the start and within
@@ -111,6 +114,16 @@ class AStar {
       cache_;  // bits 0-1: class + 1 (0 = not computed); bits 2-3: relaxed class + 1
   std::unordered_map<uint64_t, uint8_t, PackedHash> states_;  // state_bits + 8 (0 = not read)
 };
+
+// String-pulling of an A* path (ExplorerParams::shortcut_paths): from each point kept, the
+// path goes straight to the last point of a run of points that segment_clear reaches from it
+// (tried in order until the first that it does not), at most max_run_m along the path away.
+// The result is a polyline through points of the path, densified to about `step` between
+// them; each of its segments has the full clearance or is one step of the path itself. A grid
+// path's 45-degree zig-zags become straight lines, whose spline bends only where the cave
+// does (the bend limit read the zig-zags as curvature).
+std::vector<Vec3> shortcut_path(AStar& astar, const std::vector<Vec3>& path, double max_run_m,
+                                double step);
 
 // Distance from a point to the cube of cell k.
 double cell_distance(const OccupancyQuery& q, const Vec3& p, const GridKey& k);

@@ -231,8 +231,11 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   size_t failed = 0;
   auto take = [&](const AStarResult& r, const Cluster& c) {
     path_ = r.path;
+    const std::vector<Vec3> pulled =
+        p_.shortcut_run_m > 0 ? shortcut_path(astar, path_, p_.shortcut_run_m, map_->resolution())
+                              : std::vector<Vec3>{};
     tracker_.reset(catmull_rom(
-        thin_path(path_, p_.waypoint_spacing_m,
+        thin_path(p_.shortcut_run_m > 0 ? pulled : path_, p_.waypoint_spacing_m,
                   p_.waypoint_max_deviation_m > 0 ? p_.waypoint_max_deviation_m
                                                   : std::numeric_limits<double>::infinity()),
         p_.spline_ds_m));

@@ -125,6 +125,10 @@
 //   waypoint_spacing_m    [m]    > 0, default 1
 //   waypoint_max_deviation_m [m] >= 0, default 0 (off): a waypoint is also kept where the
 //                                segment past it would stray this far from the A* path
+//   shortcut_run_m        [m]    >= 0, default 0 (off): > 0 pulls the A* path straight
+//                                (astar.hpp: shortcut_path) over runs of at most this length,
+//                                through known free cells with the full clearance, before
+//                                the waypoints are picked
 //   start_relax_cost             "full" | "tight", default "full": A*'s cells within 1 m of
 //                                the start with only the relaxed clearance cost as full cells,
 //                                or as tight ones (astar.hpp)
@@ -253,6 +257,7 @@ class FrontierExplorer {
     int max_expansions = 200000;
     double waypoint_spacing_m = 1.0;
     double waypoint_max_deviation_m = 0;
+    double shortcut_run_m = 0;
     std::string start_relax_cost = "full";
     double spline_ds_m = 0.1;
     double blacklist_radius_m = 1.0;

@@ -125,6 +125,10 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
                "also keep a waypoint where the segment past it would stray this far from the "
                "A* path (0 = off: spacing alone)",
                non_negative()),
+        number("shortcut_run_m", &P::shortcut_run_m, "m",
+               "pull the A* path straight over runs of at most this length, through known free "
+               "cells with the full clearance, before picking waypoints (0 = off)",
+               non_negative()),
         string("start_relax_cost", &P::start_relax_cost,
                "full: A*'s cells near the start with only the relaxed clearance cost as full "
                "ones; tight: as tight ones, so paths keep the full clearance there where they "
@@ -231,6 +235,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.max_expansions = p.max_expansions;
   e.waypoint_spacing_m = p.waypoint_spacing_m;
   e.waypoint_max_deviation_m = p.waypoint_max_deviation_m;
+  e.shortcut_run_m = p.shortcut_run_m;
   e.relaxed_start_tight = p.start_relax_cost == "tight";
   e.spline_ds_m = p.spline_ds_m;
   e.blacklist_radius_m = p.blacklist_radius_m;
