@@ -527,8 +527,8 @@ TEST(AStar, ShortcutPathIsStraightAndKeepsClearance) {
   EXPECT_GE(min_distance(pulled), p.clearance_m - std::sqrt(3.0) * 0.1);
   EXPECT_LE(length(pulled), length(r.path) + 1e-9);
   const double t_grid = flight_s(r.path), t_pulled = flight_s(pulled);
-  std::printf("grid path %.2f m, %.2f s at the bend limit; pulled %.2f m, %.2f s\n",
-              length(r.path), t_grid, length(pulled), t_pulled);
+  std::printf("grid path %.2f m, %.2f s at the bend limit; pulled %.2f m, %.2f s\n", length(r.path),
+              t_grid, length(pulled), t_pulled);
   EXPECT_LT(t_pulled, 0.85 * t_grid);
   // no run: one step of the path at a time, every grid point kept
   const std::vector<Vec3> same = shortcut_path(a, r.path, 0.01, g.resolution());

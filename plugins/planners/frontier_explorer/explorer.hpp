@@ -127,7 +127,7 @@ struct ExplorerParams {
   int max_expansions = 200000;
   double waypoint_spacing_m = 1.0;
   double waypoint_max_deviation_m = 0;  // > 0: thin_path's max_deviation (spline.hpp); 0: off
-  double shortcut_run_m = 0;  // > 0: astar.hpp's shortcut_path first, over runs this long
+  double shortcut_run_m = 0;            // > 0: astar.hpp's shortcut_path first, over runs this long
   bool relaxed_start_tight = false;     // AStarParams::relaxed_start_tight
   double spline_ds_m = 0.1;
   double blacklist_radius_m = 1.0;
