@@ -196,7 +196,12 @@
 //    "map": {"resolution_m","nodes","memory_bytes"},
 //    "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","frontier_cpu_s",
 //                "ms_per_scan","max_ms_per_scan"},      <- cpu_s is the engine's cpu_s.mapping
-//    "planning": {"cpu_s","ms_per_replan","max_ms_per_replan","astar_calls","astar_expansions"}}
+//    "planning": {"cpu_s","ms_per_replan","max_ms_per_replan","astar_calls","astar_expansions",
+//                 "stop_ray_capped_steps", ...},
+//    "speed_limits": {"max","approach","carrot","bend","stop_ray","no_path"}, each
+//      {"steps","share","mean_mps"}: the steps at which that limit set the commanded speed
+//      (explorer.hpp: SpeedLimit), their share of all steps with a command or a hover waiting
+//      for a path, and the mean speed commanded at them}
 // mapping.cpu_s is part of the planner call's time; subtract it to get pure planning.
 #ifndef CAVERN_PLUGINS_FRONTIER_EXPLORER_HPP
 #define CAVERN_PLUGINS_FRONTIER_EXPLORER_HPP
