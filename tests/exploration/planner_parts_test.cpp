@@ -449,15 +449,21 @@ HashGrid pillar_room(int pillar_end, std::vector<GridKey>* occ = nullptr) {
   return g;
 }
 
-TEST(AStar, PathKeepsClearance) {
-  // the pillar in the middle
-  std::vector<GridKey> occ;
-  HashGrid g = pillar_room(14, &occ);
+// clearance 0.45 m everywhere, no relaxed start or goal, the goal cell itself
+AStarParams exact_params() {
   AStarParams p;
   p.clearance_m = 0.45;
   p.start_relax_m = 0;
   p.goal_relax_m = 0;
   p.goal_tolerance_m = 0;
+  return p;
+}
+
+TEST(AStar, PathKeepsClearance) {
+  // the pillar in the middle
+  std::vector<GridKey> occ;
+  HashGrid g = pillar_room(14, &occ);
+  const AStarParams p = exact_params();
   AStar a(g, p);
   const Vec3 s = g.center({3, 3, 5}), goal = g.center({27, 3, 5});
   const auto r = a.plan(s, goal);
@@ -480,17 +486,13 @@ TEST(AStar, PathKeepsClearance) {
 
 // shortcut_path pulls A*'s zig-zags straight round the pillar: every point of the pulled
 // polyline keeps the clearance (less a cell's half-diagonal: segment_clear checks the cells
-// a segment passes), it is no longer than the grid path, and its spline's sharpest bend
-// allows a higher speed than the grid path's spline does. A run too short for any shortcut
+// a segment passes), it is no longer than the grid path, and its spline is flown faster at
+// the bend limit than the grid path's spline is. A run too short for any shortcut
 // gives back the grid path itself.
 TEST(AStar, ShortcutPathIsStraightAndKeepsClearance) {
   std::vector<GridKey> occ;
   const HashGrid g = pillar_room(14, &occ);
-  AStarParams p;
-  p.clearance_m = 0.45;
-  p.start_relax_m = 0;
-  p.goal_relax_m = 0;
-  p.goal_tolerance_m = 0;
+  const AStarParams p = exact_params();
   AStar a(g, p);
   const auto r = a.plan(g.center({2, 2, 3}), g.center({27, 4, 7}));
   ASSERT_TRUE(r.found);
