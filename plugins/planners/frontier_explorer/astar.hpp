@@ -115,7 +115,7 @@ class AStar {
   std::unordered_map<uint64_t, uint8_t, PackedHash> states_;  // state_bits + 8 (0 = not read)
 };
 
-// String-pulling of an A* path (ExplorerParams::shortcut_paths): from each point kept, the
+// String-pulling of an A* path (ExplorerParams::shortcut_run_m): from each point kept, the
 // path goes straight to the last point of a run of points that segment_clear reaches from it
 // (tried in order until the first that it does not), at most max_run_m along the path away.
 // The result is a polyline through points of the path, densified to about `step` between
