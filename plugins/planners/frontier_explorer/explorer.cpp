@@ -231,9 +231,9 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   size_t failed = 0;
   auto take = [&](const AStarResult& r, const Cluster& c) {
     path_ = r.path;
-    const std::vector<Vec3> pulled =
-        p_.shortcut_run_m > 0 ? shortcut_path(astar, path_, p_.shortcut_run_m, map_->resolution())
-                              : std::vector<Vec3>{};
+    std::vector<Vec3> pulled;
+    if (p_.shortcut_run_m > 0)
+      pulled = shortcut_path(astar, path_, p_.shortcut_run_m, map_->resolution());
     tracker_.reset(catmull_rom(
         thin_path(p_.shortcut_run_m > 0 ? pulled : path_, p_.waypoint_spacing_m,
                   p_.waypoint_max_deviation_m > 0 ? p_.waypoint_max_deviation_m
@@ -613,8 +613,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
       if (run < range - r) {
         const double cap =
             std::max(p_.min_speed_mps, stop_speed_cap(run - p_.stop_ray_buffer_m, a, lag));
-        if (cap < speed) ++stop_ray_capped_;
-        limit(cap, SpeedLimit::StopRay);
+        limit(cap, SpeedLimit::StopRay);  // the last limit: it names every step it caps
       }
     }
     speed_limits_.add(bind, speed);
@@ -679,7 +678,7 @@ std::string Explorer::diagnostics_json() const {
            {"astar_calls", astar_calls_},
            {"astar_expansions", astar_expansions_},
            {"gain_evals", gain_evals_},
-           {"stop_ray_capped_steps", stop_ray_capped_},
+           {"stop_ray_capped_steps", speed_limits_.steps[static_cast<int>(SpeedLimit::StopRay)]},
            {"deferring_replans", deferring_replans_},
            {"deferred_taken", deferred_taken_},
            {"tour_changed_first", tour_changed_first_}}}};

@@ -348,8 +348,7 @@ class Explorer {
   double frontier_cpu_s_ = 0;
   size_t astar_calls_ = 0, astar_expansions_ = 0;
   size_t gain_evals_ = 0;  // view_gain calls (gain_weight)
-  size_t stop_ray_capped_ = 0;  // steps at which the stop-ray limit set the speed
-  SpeedLimitTally speed_limits_;
+  SpeedLimitTally speed_limits_;  // also gives stop_ray_capped_steps
   // defer_cluster_size: replans that put some cluster behind the others, and targets taken
   // from the deferred ones (nothing else left)
   size_t deferring_replans_ = 0, deferred_taken_ = 0, tour_changed_first_ = 0;
