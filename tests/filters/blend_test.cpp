@@ -182,11 +182,15 @@ TEST(Blend, PrunedNominalMinimumEqualsEveryStepsMinimum) {
   Fixture fx;
   filters::BackupParams p;
   BackupFilter f(p, fx.pred(), fx.unc, 0.01);
+  filters::BackupParams pg = p;  // and with a margin that grows along the trajectory
+  pg.flown_margin_per_m = 0.1;
+  BackupFilter g(pg, fx.pred(), fx.unc, 0.01);
   const filters::Predictor pred = fx.pred();
   const double inflate = 0.45;  // point mass radius 0.25 + hard margin 0.2
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-1, 1), u01(0, 1);
   size_t exact_queries = 0, pruned_queries = 0;
+  int lower = 0;
   for (int trial = 0; trial < 600; ++trial) {
     const std::vector<double> x = {3 * u(rng), 3 * u(rng), 3 * u(rng),
                                    5 * u(rng), 5 * u(rng), 2 * u(rng)};
@@ -228,7 +232,13 @@ TEST(Blend, PrunedNominalMinimumEqualsEveryStepsMinimum) {
     pruned_queries += c.queries;
     EXPECT_EQ(a.h_min, b.h_min) << "trial " << trial;
     EXPECT_EQ(a.h_T, b.h_T) << "trial " << trial;
+    const auto ga = g.evaluate(x.data(), v, 0.01, &c.abi, true);
+    const auto gb = g.evaluate(x.data(), v, 0.01, &c.abi, false);
+    EXPECT_EQ(ga.h_min, gb.h_min) << "trial " << trial;
+    EXPECT_LE(ga.h_min, a.h_min) << "trial " << trial;
+    if (ga.h_min < a.h_min) ++lower;
   }
+  EXPECT_GT(lower, 100);  // the grown margin lowers h on trajectories that move
   EXPECT_LT(pruned_queries, exact_queries / 2);
   std::cout << "queries: " << pruned_queries << " pruned, " << exact_queries << " every step\n";
 }

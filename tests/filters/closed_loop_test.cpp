@@ -613,6 +613,46 @@ TEST(ClosedLoop, RateLookaheadBrakesEarlierWhileTheBarrierFalls) {
   EXPECT_EQ(c.final_x, d.final_x);
 }
 
+// The flown margin (flown_margin_per_m): step k's hard margin grows by c per metre the
+// trajectory has flown to it, so a stop from speed keeps more room at its end and a hover
+// keeps the plain margin. The 5 m/s dash with 1 N towards the wall until 2.5 s (through the
+// stop, unknown to the prediction): the paper's law hits the wall
+// (RateLookaheadBrakesEarlierWhileTheBarrierFalls); with c = 0.1 the vehicle keeps the
+// 0.2 m hard margin. Without the force both end at the plain margin (once stopped, the
+// commanded 5 m/s creeps the hover up to h = 0, where the flown margin is nil). Hovering
+// 1.5 m from the wall it is the paper's law within 1 mm.
+TEST(ClosedLoop, FlownMarginKeepsRoomAtTheEndOfAStopFromSpeed) {
+  filters::BackupParams paper, flown;
+  flown.flown_margin_per_m = 0.1;
+  const RunStats a = dash(paper, 0.0), b = dash(flown, 0.0);
+  const RunStats af = dash(paper, 1.0, 2.5), bf = dash(flown, 1.0, 2.5);
+  std::printf(
+      "clearance no force: paper %.3f m, flown margin %.3f m; 1 N until 2.5 s: %.3f m, "
+      "%.3f m; max speed %.2f / %.2f m/s\n",
+      a.min_clearance, b.min_clearance, af.min_clearance, bf.min_clearance, a.max_speed,
+      b.max_speed);
+  EXPECT_TRUE(af.collided);
+  EXPECT_FALSE(bf.collided);
+  EXPECT_GT(bf.min_clearance, 0.19);
+  EXPECT_FALSE(b.collided);
+  EXPECT_NEAR(b.min_clearance, a.min_clearance, 0.01);
+  const RunStats c = dash(paper, 0.0, 1e9, kWallX - 1.5, 0.0);
+  const RunStats d = dash(flown, 0.0, 1e9, kWallX - 1.5, 0.0);
+  EXPECT_NEAR(c.final_x, d.final_x, 1e-3);
+  EXPECT_NEAR(c.min_h_T, d.min_h_T, 1e-3);
+}
+
+TEST(Backup, FlownMarginIsForTheNominalPrediction) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupParams p;
+  p.flown_margin_per_m = 0.1;
+  p.robust = true;
+  EXPECT_THROW(filters::BackupFilter(p, quad_predictor(q, bk), kUnc, 0.01), ParamError);
+  p.robust = false;
+  EXPECT_NO_THROW(filters::BackupFilter(p, quad_predictor(q, bk), kUnc, 0.01));
+}
+
 TEST(Backup, RateWindowMustCoverAControlPeriod) {
   QuadOwned q;
   StopHoverOwned bk;

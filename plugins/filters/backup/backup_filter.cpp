@@ -84,6 +84,10 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
                between(0.0, 5.0)),
         number("rate_window_s", &P::rate_window_s, "s",
                "rate_lookahead_s: the window over which h_T's rate is taken", between(0.0, 5.0)),
+        number("flown_margin_per_m", &P::flown_margin_per_m, "m/m",
+               "> 0: the hard margin at each trajectory step grows by this much per metre the "
+               "trajectory has flown to it (0 = off; nominal only)",
+               between(0.0, 1.0)),
     };
     return tt;
   }();
@@ -148,6 +152,8 @@ void BackupFilter::init() {
     throw ParamError("/push_shape: needs push_candidate: true");
   if (p_.push_candidate && !pred_.position_rate_is_velocity())
     throw ParamError("/push_candidate: the vehicle's position rate is not its velocity x[3..5]");
+  if (p_.flown_margin_per_m > 0 && p_.robust)
+    throw ParamError("/flown_margin_per_m: only for the nominal prediction (robust: false)");
   if (observe_) {
     if (p_.robust)
       throw ParamError("/force_observer_s: only for the nominal prediction (robust: false)");
@@ -321,13 +327,18 @@ BackupFilter::Evaluation BackupFilter::evaluate_once(const double* x_hat, const 
   w.h.assign(steps + 1, INFINITY);
   if (!p_.robust) {
     ev.ok = true;
+    const double* extra = nullptr;
+    if (p_.flown_margin_per_m > 0) {
+      flown_margin(w.nom, 0, p_.flown_margin_per_m, w.extra);
+      extra = w.extra.data();
+    }
     if (exact_steps) {
       for (size_t k = 0; k <= steps; ++k) {
-        w.h[k] = cloud_barrier(obs, w.nom.state(k), inflate);
+        w.h[k] = cloud_barrier(obs, w.nom.state(k), inflate + (extra ? extra[k] : 0.0));
         ev.h_min = std::min(ev.h_min, w.h[k]);
       }
     } else {
-      ev.h_min = min_cloud_barrier(obs, w.nom, 0, inflate, w.chunks, w.h.data());
+      ev.h_min = min_cloud_barrier(obs, w.nom, 0, inflate, w.chunks, w.h.data(), extra);
     }
     ev.h_b = pred_.backup_set(w.nom.final_state());
   } else {
@@ -434,8 +445,14 @@ double BackupFilter::committed_tail(double t, const cavern_obstacles* obs, size_
   if (*j >= nom.steps) return -INFINITY;  // no command left: the tail has been flown
   const double inflate = pred_.radius() + p_.hard_margin_m;
   double h_min;
-  if (!p_.robust)
-    h_min = min_cloud_barrier(obs, nom, *j, inflate, committed_.chunks);
+  if (!p_.robust) {
+    const double* extra = nullptr;
+    if (p_.flown_margin_per_m > 0) {  // grown from now, as a new trajectory's
+      flown_margin(nom, *j, p_.flown_margin_per_m, committed_.extra);
+      extra = committed_.extra.data();
+    }
+    h_min = min_cloud_barrier(obs, nom, *j, inflate, committed_.chunks, nullptr, extra);
+  }
   else if (committed_.ivl.ok)
     h_min = tube_min(obs, committed_.ivl, *j, inflate, false, committed_.chunks, nullptr);
   else

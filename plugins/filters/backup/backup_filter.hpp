@@ -129,6 +129,9 @@
 //                                        ahead at the rate it fell over rate_window_s (see
 //                                        below; 0 = off, the paper's law)
 //  rate_window_s          s     0.1      rate_lookahead_s: the window of the rate
+//  flown_margin_per_m     m/m   0        > 0: the hard margin at each step of a trajectory
+//                                        grows by this per metre flown to it (see below;
+//                                        nominal only)
 //  tube                   -     "interval" robust: "interval" (the rigorous open-loop
 //                                        enclosure) | "sampled" (closed-loop corner runs, a
 //                                        heuristic: see below)
@@ -214,6 +217,15 @@
 // 0.2 s kept 0.2 m from the cloud on six seeds of six (two of six without it) at no extra
 // CPU, and with the sound law at the 0.2 m margin the barrier positive on six of six (five
 // without it), exploring faster; alone in the paper cave it did not keep 0.2 m.
+// flown_margin_per_m > 0 (session 39, nominal only). With the sound law and the rate
+// look-ahead the closest passes in the paper cave came at the end of stops from ~4 m/s begun
+// with h_T ~+0.18: the stop under the observed force ended ~0.2 m nearer than its prediction
+// (session 38, seed 2 at 756.8 s). A prediction's error grows along the stop (the force
+// changes, the model differs), so step k's h uses hard_margin_m + c s_k, s_k the path length
+// flown from the start of the trajectory to step k, c = flown_margin_per_m: nothing at the
+// start or while hovering, most at the end of a long stop (s ~ v^2 / (2 a), so the margin
+// grows like v^2). The committed tail is measured from where the vehicle is on it. A
+// heuristic like the observer, not a bound.
 // Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
 // the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
 // position boxes (robust) or points.
@@ -256,6 +268,7 @@ struct BackupParams {
   double push_tau_s = 0.5;
   double rate_lookahead_s = 0.0;
   double rate_window_s = 0.1;
+  double flown_margin_per_m = 0.0;
 };
 
 // Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).
@@ -315,6 +328,7 @@ class BackupFilter {
     IntervalFlow ivl;
     std::vector<double> h;  // per sample point (nominal) or point box (robust)
     std::vector<std::pair<double, size_t>> chunks;  // (lower bound of h, first step)
+    std::vector<double> extra;                      // flown_margin_per_m: per step (m)
     std::vector<NominalTrajectory> samples;         // tube = sampled: the corner runs
     Evaluation ev;
   };

@@ -13,10 +13,11 @@ size_t steps_for(double duration, double h) {
 
 double min_cloud_barrier(const cavern_obstacles* obs, const NominalTrajectory& t, size_t k0,
                          double inflate, std::vector<std::pair<double, size_t>>& chunks,
-                         double* h) {
+                         double* h, const double* extra) {
   constexpr size_t kChunk = 8;
   constexpr double kRounding = 1e-9;
   const size_t steps = t.steps;
+  const auto grown = [&](size_t k) { return extra ? inflate + extra[k] : inflate; };
   double best = INFINITY;
   chunks.clear();
   for (size_t c = std::min(k0, steps); c <= steps; c += kChunk) {
@@ -28,10 +29,10 @@ double min_cloud_barrier(const cavern_obstacles* obs, const NominalTrajectory& t
       const double dx = pk[0] - pm[0], dy = pk[1] - pm[1], dz = pk[2] - pm[2];
       r2 = std::max(r2, dx * dx + dy * dy + dz * dz);
     }
-    const double hm = cloud_barrier(obs, pm, inflate);
+    const double hm = cloud_barrier(obs, pm, grown(m));
     if (h) h[m] = hm;
     best = std::min(best, hm);
-    chunks.push_back({hm - std::sqrt(r2) - kRounding, c});
+    chunks.push_back({hm + grown(m) - grown(e) - std::sqrt(r2) - kRounding, c});
   }
   std::sort(chunks.begin(), chunks.end());
   for (const auto& [bound, c] : chunks) {
@@ -39,12 +40,24 @@ double min_cloud_barrier(const cavern_obstacles* obs, const NominalTrajectory& t
     const bool skip = !(bound < best);
     for (size_t k = c; k <= e; ++k) {
       if (k == m) continue;
-      const double hk = skip ? bound : cloud_barrier(obs, t.state(k), inflate);
+      const double hk = skip ? bound : cloud_barrier(obs, t.state(k), grown(k));
       if (h) h[k] = hk;
       if (!skip) best = std::min(best, hk);
     }
   }
   return best;
+}
+
+void flown_margin(const NominalTrajectory& t, size_t k0, double per_m,
+                  std::vector<double>& extra) {
+  extra.assign(t.steps + 1, 0.0);
+  double s = 0;
+  for (size_t k = k0 + 1; k <= t.steps; ++k) {
+    const double *a = t.state(k - 1), *b = t.state(k);
+    s += std::sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) +
+                   (b[2] - a[2]) * (b[2] - a[2]));
+    extra[k] = per_m * s;
+  }
 }
 
 namespace {

@@ -154,9 +154,15 @@ inline double cloud_barrier(const cavern_obstacles* obs, const double* p, double
 // rounding), for 29% of the queries in Blend.PrunedNominalMinimumEqualsEveryStepsMinimum. If
 // h is non-null (steps + 1 values) it gets every queried step's value and, for the others,
 // their chunk's bound. chunks is scratch space.
+// If extra is non-null, step k's inflation is inflate + extra[k] (extra non-decreasing in k,
+// as flown_margin's: a chunk's bound then uses its last step's).
 double min_cloud_barrier(const cavern_obstacles* obs, const NominalTrajectory& t, size_t k0,
                          double inflate, std::vector<std::pair<double, size_t>>& chunks,
-                         double* h = nullptr);
+                         double* h = nullptr, const double* extra = nullptr);
+// extra[k] = per_m * (the path length flown from step k0 to step k), 0 for k <= k0, for
+// k = 0..steps (the backup filter's flown_margin_per_m).
+void flown_margin(const NominalTrajectory& t, size_t k0, double per_m,
+                  std::vector<double>& extra);
 
 inline double box_barrier(const cavern_obstacles* obs, const double* lo, const double* hi,
                           double inflate) {
