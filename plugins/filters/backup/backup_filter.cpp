@@ -452,8 +452,7 @@ double BackupFilter::committed_tail(double t, const cavern_obstacles* obs, size_
       extra = committed_.extra.data();
     }
     h_min = min_cloud_barrier(obs, nom, *j, inflate, committed_.chunks, nullptr, extra);
-  }
-  else if (committed_.ivl.ok)
+  } else if (committed_.ivl.ok)
     h_min = tube_min(obs, committed_.ivl, *j, inflate, false, committed_.chunks, nullptr);
   else
     return -INFINITY;

@@ -12,8 +12,8 @@ size_t steps_for(double duration, double h) {
 }
 
 double min_cloud_barrier(const cavern_obstacles* obs, const NominalTrajectory& t, size_t k0,
-                         double inflate, std::vector<std::pair<double, size_t>>& chunks,
-                         double* h, const double* extra) {
+                         double inflate, std::vector<std::pair<double, size_t>>& chunks, double* h,
+                         const double* extra) {
   constexpr size_t kChunk = 8;
   constexpr double kRounding = 1e-9;
   const size_t steps = t.steps;
@@ -48,8 +48,7 @@ double min_cloud_barrier(const cavern_obstacles* obs, const NominalTrajectory& t
   return best;
 }
 
-void flown_margin(const NominalTrajectory& t, size_t k0, double per_m,
-                  std::vector<double>& extra) {
+void flown_margin(const NominalTrajectory& t, size_t k0, double per_m, std::vector<double>& extra) {
   extra.assign(t.steps + 1, 0.0);
   double s = 0;
   for (size_t k = k0 + 1; k <= t.steps; ++k) {

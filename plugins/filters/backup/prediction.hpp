@@ -161,8 +161,7 @@ double min_cloud_barrier(const cavern_obstacles* obs, const NominalTrajectory& t
                          double* h = nullptr, const double* extra = nullptr);
 // extra[k] = per_m * (the path length flown from step k0 to step k), 0 for k <= k0, for
 // k = 0..steps (the backup filter's flown_margin_per_m).
-void flown_margin(const NominalTrajectory& t, size_t k0, double per_m,
-                  std::vector<double>& extra);
+void flown_margin(const NominalTrajectory& t, size_t k0, double per_m, std::vector<double>& extra);
 
 inline double box_barrier(const cavern_obstacles* obs, const double* lo, const double* hi,
                           double inflate) {
