@@ -620,7 +620,8 @@ TEST(ClosedLoop, RateLookaheadBrakesEarlierWhileTheBarrierFalls) {
 // (RateLookaheadBrakesEarlierWhileTheBarrierFalls); with c = 0.1 the vehicle keeps the
 // 0.2 m hard margin. Without the force both end at the plain margin (once stopped, the
 // commanded 5 m/s creeps the hover up to h = 0, where the flown margin is nil). Hovering
-// 1.5 m from the wall it is the paper's law within 1 mm.
+// 1.5 m from the wall no predicted step is faster than flown_margin_above_mps (0.5 m/s), and
+// it is the paper's law.
 TEST(ClosedLoop, FlownMarginKeepsRoomAtTheEndOfAStopFromSpeed) {
   filters::BackupParams paper, flown;
   flown.flown_margin_per_m = 0.1;
@@ -638,8 +639,8 @@ TEST(ClosedLoop, FlownMarginKeepsRoomAtTheEndOfAStopFromSpeed) {
   EXPECT_NEAR(b.min_clearance, a.min_clearance, 0.01);
   const RunStats c = dash(paper, 0.0, 1e9, kWallX - 1.5, 0.0);
   const RunStats d = dash(flown, 0.0, 1e9, kWallX - 1.5, 0.0);
-  EXPECT_NEAR(c.final_x, d.final_x, 1e-3);
-  EXPECT_NEAR(c.min_h_T, d.min_h_T, 1e-3);
+  EXPECT_EQ(c.final_x, d.final_x);
+  EXPECT_EQ(c.min_h_T, d.min_h_T);
 }
 
 TEST(Backup, FlownMarginIsForTheNominalPrediction) {

@@ -86,8 +86,13 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
                "rate_lookahead_s: the window over which h_T's rate is taken", between(0.0, 5.0)),
         number("flown_margin_per_m", &P::flown_margin_per_m, "m/m",
                "> 0: the hard margin at each trajectory step grows by this much per metre the "
-               "trajectory has flown to it (0 = off; nominal only)",
+               "trajectory has flown to it faster than flown_margin_above_mps (0 = off; "
+               "nominal only)",
                between(0.0, 1.0)),
+        number("flown_margin_above_mps", &P::flown_margin_above_mps, "m/s",
+               "flown_margin_per_m: only the steps flown faster than this count (a hover's "
+               "drift and a slow retreat add nothing)",
+               between(0.0, 10.0)),
     };
     return tt;
   }();
@@ -329,7 +334,7 @@ BackupFilter::Evaluation BackupFilter::evaluate_once(const double* x_hat, const 
     ev.ok = true;
     const double* extra = nullptr;
     if (p_.flown_margin_per_m > 0) {
-      flown_margin(w.nom, 0, p_.flown_margin_per_m, w.extra);
+      flown_margin(w.nom, 0, p_.flown_margin_per_m, p_.flown_margin_above_mps, w.extra);
       extra = w.extra.data();
     }
     if (exact_steps) {
@@ -448,7 +453,8 @@ double BackupFilter::committed_tail(double t, const cavern_obstacles* obs, size_
   if (!p_.robust) {
     const double* extra = nullptr;
     if (p_.flown_margin_per_m > 0) {  // grown from now, as a new trajectory's
-      flown_margin(nom, *j, p_.flown_margin_per_m, committed_.extra);
+      flown_margin(nom, *j, p_.flown_margin_per_m, p_.flown_margin_above_mps,
+                   committed_.extra);
       extra = committed_.extra.data();
     }
     h_min = min_cloud_barrier(obs, nom, *j, inflate, committed_.chunks, nullptr, extra);

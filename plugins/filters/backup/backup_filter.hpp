@@ -132,6 +132,7 @@
 //  flown_margin_per_m     m/m   0        > 0: the hard margin at each step of a trajectory
 //                                        grows by this per metre flown to it (see below;
 //                                        nominal only)
+//  flown_margin_above_mps m/s   0.5      flown_margin_per_m: only steps flown faster count
 //  tube                   -     "interval" robust: "interval" (the rigorous open-loop
 //                                        enclosure) | "sampled" (closed-loop corner runs, a
 //                                        heuristic: see below)
@@ -222,10 +223,14 @@
 // with h_T ~+0.18: the stop under the observed force ended ~0.2 m nearer than its prediction
 // (session 38, seed 2 at 756.8 s). A prediction's error grows along the stop (the force
 // changes, the model differs), so step k's h uses hard_margin_m + c s_k, s_k the path length
-// flown from the start of the trajectory to step k, c = flown_margin_per_m: nothing at the
-// start or while hovering, most at the end of a long stop (s ~ v^2 / (2 a), so the margin
-// grows like v^2). The committed tail is measured from where the vehicle is on it. A
-// heuristic like the observer, not a bound.
+// flown from the start of the trajectory to step k on the steps flown faster than
+// flown_margin_above_mps, c = flown_margin_per_m: nothing at the start, most at the end of a
+// long stop (s ~ v^2 / (2 a), so the margin grows like v^2). The speed floor keeps a hover's
+// predicted drift under the observed force and the backup's slow retreat out of it: counted,
+// they made the margin grow at a hover, and in the paper cave's narrow start (seed 3, 0.55-
+// 0.65 m from the cloud) the vehicle could not leave it in 115 s (session 39). The committed
+// tail is measured from where the vehicle is on it. A heuristic like the observer, not a
+// bound.
 // Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
 // the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
 // position boxes (robust) or points.
@@ -269,6 +274,7 @@ struct BackupParams {
   double rate_lookahead_s = 0.0;
   double rate_window_s = 0.1;
   double flown_margin_per_m = 0.0;
+  double flown_margin_above_mps = 0.5;
 };
 
 // Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).

@@ -48,13 +48,16 @@ double min_cloud_barrier(const cavern_obstacles* obs, const NominalTrajectory& t
   return best;
 }
 
-void flown_margin(const NominalTrajectory& t, size_t k0, double per_m, std::vector<double>& extra) {
+void flown_margin(const NominalTrajectory& t, size_t k0, double per_m, double above_mps,
+                  std::vector<double>& extra) {
   extra.assign(t.steps + 1, 0.0);
+  const double above = above_mps * t.h;  // the segment length at that speed
   double s = 0;
   for (size_t k = k0 + 1; k <= t.steps; ++k) {
     const double *a = t.state(k - 1), *b = t.state(k);
-    s += std::sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) +
-                   (b[2] - a[2]) * (b[2] - a[2]));
+    const double d = std::sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) +
+                               (b[2] - a[2]) * (b[2] - a[2]));
+    if (d > above) s += d;
     extra[k] = per_m * s;
   }
 }

@@ -159,9 +159,11 @@ inline double cloud_barrier(const cavern_obstacles* obs, const double* p, double
 double min_cloud_barrier(const cavern_obstacles* obs, const NominalTrajectory& t, size_t k0,
                          double inflate, std::vector<std::pair<double, size_t>>& chunks,
                          double* h = nullptr, const double* extra = nullptr);
-// extra[k] = per_m * (the path length flown from step k0 to step k), 0 for k <= k0, for
-// k = 0..steps (the backup filter's flown_margin_per_m).
-void flown_margin(const NominalTrajectory& t, size_t k0, double per_m, std::vector<double>& extra);
+// extra[k] = per_m * (the path length flown from step k0 to step k on the segments flown
+// faster than above_mps), 0 for k <= k0, for k = 0..steps (the backup filter's
+// flown_margin_per_m and flown_margin_above_mps).
+void flown_margin(const NominalTrajectory& t, size_t k0, double per_m, double above_mps,
+                  std::vector<double>& extra);
 
 inline double box_barrier(const cavern_obstacles* obs, const double* lo, const double* hi,
                           double inflate) {
