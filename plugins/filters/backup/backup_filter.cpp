@@ -453,8 +453,7 @@ double BackupFilter::committed_tail(double t, const cavern_obstacles* obs, size_
   if (!p_.robust) {
     const double* extra = nullptr;
     if (p_.flown_margin_per_m > 0) {  // grown from now, as a new trajectory's
-      flown_margin(nom, *j, p_.flown_margin_per_m, p_.flown_margin_above_mps,
-                   committed_.extra);
+      flown_margin(nom, *j, p_.flown_margin_per_m, p_.flown_margin_above_mps, committed_.extra);
       extra = committed_.extra.data();
     }
     h_min = min_cloud_barrier(obs, nom, *j, inflate, committed_.chunks, nullptr, extra);
