@@ -1,7 +1,7 @@
 // CPU per filter call (thread CPU time; median and p99, microseconds, and as fractions of a 100 Hz
 // and a 500 Hz control period) for the backup filter (nominal / robust, paper / sound law, at T =
 // 1, 1.5 and 2 s; robust with horizon_end settled at T <= 1.5 s; robust with the sampled
-// closed-loop tube at T = 1.5 s), cbf_qp, gatekeeper and
+// closed-loop tube at T = 1.5 s; sound nominal with flown_margin_per_m 0.1), cbf_qp, gatekeeper and
 // geofence. `cavern bench filters` runs this executable
 // (build/bin/cavern_bench_filters); single thread.
 //
@@ -99,8 +99,9 @@ void measure(benchmark::State& state, F& filter) {
 }
 
 void BM_Backup(benchmark::State& state, bool robust, bool sound, double T, bool settled = false,
-               const char* tube = "interval") {
+               const char* tube = "interval", double flown_margin_per_m = 0.0) {
   filters::BackupParams p;
+  p.flown_margin_per_m = flown_margin_per_m;
   p.robust = robust;
   p.tube = tube;
   p.mode = sound ? "sound" : "paper";
@@ -136,6 +137,7 @@ BENCHMARK_CAPTURE(BM_Backup, robust_T2, true, false, 2.0);
 BENCHMARK_CAPTURE(BM_Backup, robust_settled_T1_5, true, false, 1.5, true);
 BENCHMARK_CAPTURE(BM_Backup, robust_sampled_T1_5, true, false, 1.5, false, "sampled");
 BENCHMARK_CAPTURE(BM_Backup, sound_nominal_T1_5, false, true, 1.5);
+BENCHMARK_CAPTURE(BM_Backup, sound_nominal_flown_T1_5, false, true, 1.5, false, "interval", 0.1);
 BENCHMARK_CAPTURE(BM_Backup, sound_robust_T1_5, true, true, 1.5);
 BENCHMARK(BM_CbfQp);
 BENCHMARK(BM_Gatekeeper);
