@@ -332,11 +332,7 @@ BackupFilter::Evaluation BackupFilter::evaluate_once(const double* x_hat, const 
   w.h.assign(steps + 1, INFINITY);
   if (!p_.robust) {
     ev.ok = true;
-    const double* extra = nullptr;
-    if (p_.flown_margin_per_m > 0) {
-      flown_margin(w.nom, 0, p_.flown_margin_per_m, p_.flown_margin_above_mps, w.extra);
-      extra = w.extra.data();
-    }
+    const double* extra = flown_extra(w.nom, 0, w.extra);
     if (exact_steps) {
       for (size_t k = 0; k <= steps; ++k) {
         w.h[k] = cloud_barrier(obs, w.nom.state(k), inflate + (extra ? extra[k] : 0.0));
@@ -385,6 +381,13 @@ BackupFilter::Evaluation BackupFilter::evaluate_once(const double* x_hat, const 
   ev.h_T = ev.ok ? with_backup_set(ev.h_min, ev.h_b) : -INFINITY;
   w.ev = ev;
   return ev;
+}
+
+const double* BackupFilter::flown_extra(const NominalTrajectory& nom, size_t k0,
+                                        std::vector<double>& out) const {
+  if (!(p_.flown_margin_per_m > 0)) return nullptr;
+  flown_margin(nom, k0, p_.flown_margin_per_m, p_.flown_margin_above_mps, out);
+  return out.data();
 }
 
 double BackupFilter::with_backup_set(double h_min, double h_b) const {
@@ -450,14 +453,10 @@ double BackupFilter::committed_tail(double t, const cavern_obstacles* obs, size_
   if (*j >= nom.steps) return -INFINITY;  // no command left: the tail has been flown
   const double inflate = pred_.radius() + p_.hard_margin_m;
   double h_min;
-  if (!p_.robust) {
-    const double* extra = nullptr;
-    if (p_.flown_margin_per_m > 0) {  // grown from now, as a new trajectory's
-      flown_margin(nom, *j, p_.flown_margin_per_m, p_.flown_margin_above_mps, committed_.extra);
-      extra = committed_.extra.data();
-    }
-    h_min = min_cloud_barrier(obs, nom, *j, inflate, committed_.chunks, nullptr, extra);
-  } else if (committed_.ivl.ok)
+  if (!p_.robust)  // the flown margin grown from now, as a new trajectory's
+    h_min = min_cloud_barrier(obs, nom, *j, inflate, committed_.chunks, nullptr,
+                              flown_extra(nom, *j, committed_.extra));
+  else if (committed_.ivl.ok)
     h_min = tube_min(obs, committed_.ivl, *j, inflate, false, committed_.chunks, nullptr);
   else
     return -INFINITY;

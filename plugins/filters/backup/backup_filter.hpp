@@ -362,6 +362,10 @@ class BackupFilter {
   const Work& shown() const { return shown_committed_ ? committed_ : best_; }
   // Eq. 9's min with the backup-set term (header, 2.).
   double with_backup_set(double h_min, double h_b) const;
+  // flown_margin_per_m: nom's per-step extra margin counted from step k0, into out; null
+  // when off.
+  const double* flown_extra(const NominalTrajectory& nom, size_t k0,
+                            std::vector<double>& out) const;
   // Robust: min of h over the segment boxes k0.. of f (chunked, see the header); per-step
   // values into h (steps + 1, may be null).
   double tube_min(const cavern_obstacles* obs, const IntervalFlow& f, size_t k0, double inflate,
