@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <nlohmann/json.hpp>
 
@@ -230,15 +231,16 @@ TEST(ClosedLoop, StallWatchdogStaysQuietWhileTheVehicleProgresses) {
 // in front of a passage its margins do not admit while the planner's clearance does.
 struct RingRun {
   double coverage = 0, t_done = -1, max_path_in_no_go = -1e9;
-  int stuck = 0, no_go_balls = 0, cleared = 0;
+  int stuck = 0, no_go_balls = 0, cleared = 0, sealed = 0;
   size_t paths_checked = 0;
 };
 
-RingRun ring_with_held_band(double stuck_s, double t_max, int clears) {
+RingRun ring_with_held_band(double stuck_s, double t_max, int clears, int sealed_cells = 0) {
   const test::World w = test::square_ring();
   ExplorerParams p;
   p.stuck_s = stuck_s;
   p.no_go_clears = clears;
+  p.no_go_sealed_cells = sealed_cells;
   Explorer ex(p);
   RingRun o;
   Harness h;
@@ -260,11 +262,12 @@ RingRun ring_with_held_band(double stuck_s, double t_max, int clears) {
   o.stuck = j["blacklist_reasons"]["stuck"].get<int>();
   o.no_go_balls = j["no_go_balls"].get<int>();
   o.cleared = j["no_go_cleared"].get<int>();
+  o.sealed = j["no_go_sealed"].get<int>();
   std::printf("%s\n", j["blacklist_reasons"].dump().c_str());
   std::printf("%s\n", j["replan_reasons"].dump().c_str());
   std::printf("ring, stuck_s %.0f, no_go_clears %d: coverage %.4f, done at %.1f s, stuck %d, "
-              "no-go balls %d, cleared %d, paths checked %zu\n",
-              stuck_s, clears, o.coverage, o.t_done, o.stuck, o.no_go_balls, o.cleared,
+              "no-go balls %d, cleared %d, sealed %d, paths checked %zu\n",
+              stuck_s, clears, o.coverage, o.t_done, o.stuck, o.no_go_balls, o.cleared, o.sealed,
               o.paths_checked);
   return o;
 }
@@ -289,6 +292,11 @@ TEST(ClosedLoop, NoGoZonesRouteAroundAPassageTheVehicleIsHeldAt) {
   EXPECT_LT(again.max_path_in_no_go, 0.0) << "a path entered a no-go ball";
   EXPECT_GT(again.t_done, on.t_done) << "retrying the targets given up costs time";
   EXPECT_GE(again.coverage, 0.95);
+  // the way round stays open: no search is sealed in, so no_go_sealed_cells changes nothing
+  const RingRun sealed = ring_with_held_band(5, 200, 0, 5000);
+  EXPECT_EQ(sealed.sealed, 0);
+  EXPECT_EQ(sealed.t_done, on.t_done);
+  EXPECT_EQ(sealed.coverage, on.coverage);
 }
 
 // A passage held only for a while (60 s, as a filter holds a vehicle back until a gust has
@@ -319,6 +327,48 @@ TEST(ClosedLoop, ClearingNoGoZonesWhenDoneReopensAPassageHeldForAWhile) {
   EXPECT_GE(clear.diagnostics["no_go_cleared"].get<int>(), 1);
   EXPECT_GT(clear.t_done, 0) << "never reported done";
   EXPECT_GE(clear.coverage, 0.95);
+}
+
+// The vehicle starts at the end of the comb's first spur (a dead end 2 m wide) and is held
+// 2 m short of its mouth for the first 30 s. The balls the stuck watchdog lays along the path
+// out fill the spur's width: they seal the vehicle in, and every search from it is complete
+// after 1,000-2,600 cells. Off, each replan gives its targets up as no_path until none is
+// left and the run is done with the comb unseen (no_go_clears 0). With no_go_sealed_cells
+// those searches clear the balls instead and give nothing up; the vehicle is held and sealed
+// in again until the hold ends, then leaves and covers the comb.
+Outcome spur_held(int sealed_cells) {
+  ExplorerParams p;
+  p.stuck_s = 5;
+  p.no_go_clears = 0;
+  p.no_go_radius_m = 1.0;  // two balls fill the spur's width
+  p.no_go_sealed_cells = sealed_cells;
+  p.replan_log = std::getenv("CAVERN_TEST_LOG") != nullptr;
+  Explorer ex(p);
+  Harness h;
+  h.held = [](double t, const Vec3& q) { return t < 30 && q[1] < 5; };
+  const Outcome o = fly(ex, test::comb(), {6, 8, 1.5}, 400, h);
+  const auto& why = o.diagnostics["blacklist_reasons"];
+  if (p.replan_log)
+    for (const auto& r : o.diagnostics["replan_log"]) std::printf("%s\n", r.dump().c_str());
+  std::printf("spur held for 30 s, no_go_sealed_cells %d: coverage %.4f, done at %.1f s, "
+              "stuck %d, no path %d, sealed %d\n",
+              sealed_cells, o.coverage, o.t_done, why["stuck"].get<int>(),
+              why["no_path"].get<int>(), o.diagnostics["no_go_sealed"].get<int>());
+  return o;
+}
+
+TEST(ClosedLoop, NoGoBallsThatSealTheVehicleInAreCleared) {
+  const Outcome off = spur_held(0), on = spur_held(5000);
+  EXPECT_GE(off.diagnostics["blacklist_reasons"]["stuck"].get<int>(), 1);
+  EXPECT_GE(off.diagnostics["blacklist_reasons"]["no_path"].get<int>(), 1);
+  EXPECT_EQ(off.diagnostics["no_go_sealed"].get<int>(), 0);
+  EXPECT_GT(off.t_done, 0) << "the balls should leave no reachable target";
+  EXPECT_LT(off.coverage, 0.5) << "the comb was seen without leaving the spur";
+  EXPECT_GE(on.diagnostics["no_go_sealed"].get<int>(), 1);
+  EXPECT_EQ(on.diagnostics["no_go_cleared"].get<int>(), 0);
+  EXPECT_EQ(on.diagnostics["blacklist_reasons"]["no_path"].get<int>(), 0);
+  EXPECT_GT(on.t_done, 0) << "never reported done";
+  EXPECT_GE(on.coverage, 0.95);
 }
 
 // unresolved_gives_up "cluster" on a hand-built map with empty scans: a free room 10 m x 3 m

@@ -227,6 +227,17 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   ap.no_go = &no_go;
   AStar astar(*map_, ap);
   bool ok = false, trapped = false;
+  // no_go_sealed_cells: a search from the vehicle that reached no target after expanding all
+  // it could, fewer cells than that, with no-go balls in the way: they seal it in (trapped)
+  bool sealed = false;
+  auto seals = [&](size_t expansions, bool complete) {
+    if (p_.no_go_sealed_cells <= 0 || no_go.empty() || !complete ||
+        expansions >= static_cast<size_t>(p_.no_go_sealed_cells))
+      return false;
+    sealed = trapped = true;
+    return true;
+  };
+  auto searched_all = [](const AStarResult& r) { return !r.goal_infeasible && !r.exhausted; };
   int tries = 0;
   size_t failed = 0;
   auto take = [&](const AStarResult& r, const Cluster& c) {
@@ -263,7 +274,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
           take(r, c);
           kept = true;
           ++kept_targets_;
-        } else if (!boxed_in(r)) {
+        } else if (!boxed_in(r) && !seals(r.expansions, searched_all(r))) {
           give_up(goal, failure_reason(r));
         }
         break;
@@ -345,6 +356,8 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
       if (static_cast<size_t>(b.best) >= first) ++deferred_taken_;
     } else if (any_feasible && b.complete && b.path.expansions < 30) {
       trapped = true;  // as below: boxed in, the targets say nothing
+    } else if (b.best < 0 && any_feasible) {
+      seals(b.path.expansions, b.complete);
     }
     directed = b.best < 0 && !b.complete && !trapped;
     // exhausted_gives_up: the search ran out of expansions before reaching any goal
@@ -377,7 +390,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     astar_expansions_ += r.expansions;
     if (!r.found) {
       // boxed in: keep the target and do not count towards done
-      if (boxed_in(r)) {
+      if (boxed_in(r) || seals(r.expansions, searched_all(r))) {
         trapped = true;
         break;
       }
@@ -393,6 +406,10 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   for (size_t k = 0; k < ranked.size() && k < 20; ++k) {
     const Cluster& c = cl[ranked[k].second];
     last_clusters_.push_back({c.centroid, c.size, c.target, {}});
+  }
+  if (sealed) {
+    no_go_.clear();
+    ++no_go_sealed_;
   }
   if (ok) {
     failures_ = 0;
@@ -414,7 +431,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   }
   const double dt = thread_cpu_s() - c0;
   if (p_.replan_log)
-    log_.push_back({t, ok ? (kept ? ":kept" : "") : ":none", ok ? target_ : pos,
+    log_.push_back({t, ok ? (kept ? ":kept" : "") : sealed ? ":sealed" : ":none", ok ? target_ : pos,
                     ok ? target_size_ : 0, 1e3 * dt, 1e3 * cluster_s, astar_expansions_ - e0});
   plan_cpu_s_ += dt;
   plan_cpu_max_s_ = std::max(plan_cpu_max_s_, dt);
@@ -667,6 +684,7 @@ std::string Explorer::diagnostics_json() const {
          {"no_go_balls", no_go_.size()},
          {"dead_frontier_cells", dead_.size()},
          {"no_go_cleared", no_go_cleared_},
+         {"no_go_sealed", no_go_sealed_},
          {"replans", replans_},
          {"kept_targets", kept_targets_},
          {"resolved_flight_s", resolved_flight_s_},

@@ -174,6 +174,14 @@ struct ExplorerParams {
   // frontier or returned (held, stalled, unreachable: the hold may have been for a while, and the
   // balls may be what cut the others off). 0: done as the balls leave it (session 22).
   int no_go_clears = 2;
+  // Sealed in (session 40; 0 = off): balls placed while the target lay out of a dead end (the
+  // way back) can leave the vehicle in a pocket with no way out. When a path search from the
+  // vehicle expands every cell it can reach, fewer than no_go_sealed_cells, without reaching a
+  // target while no-go balls are in it, the balls are cleared (no_go_sealed, not counted in
+  // no_go_clears) and no target is given up at that replan: a search that cannot leave the
+  // pocket says nothing about them. Off, every target is given up as no_path one replan after
+  // another (path_candidates at a time) until done or no_go_clears clears them.
+  int no_go_sealed_cells = 0;
   int done_after_failures = 3;
   int min_scans_before_done = 5;
   bool yaw_to_heading = true;
@@ -337,6 +345,7 @@ class Explorer {
   bool stuck_watching_ = false;
   std::vector<Vec3> no_go_;
   int no_go_cleared_ = 0;  // times the balls were cleared instead of reporting done
+  int no_go_sealed_ = 0;   // times they were cleared because they sealed the vehicle in
   bool stuck(double t, const Vec3& pos);
   void clear_no_go();
   // The cells of the no-go balls that do not hold pos (a vehicle inside one can leave it).

@@ -167,6 +167,11 @@
 //                                would report done while no-go balls exist, clear them and
 //                                forget the targets given up (except those reached and still
 //                                frontiers, and those returned) instead (explorer.hpp)
+//   no_go_sealed_cells           integer >= 0, default 0 (off): a path search from the
+//                                vehicle that expands every cell it can reach, fewer than
+//                                this, and no target while no-go balls are in it: the balls
+//                                sealed it in; clear them (no_go_sealed) and give up no
+//                                target at that replan (explorer.hpp)
 //   done_after_failures          integer >= 1, default 3
 //   min_scans_before_done        integer >= 0, default 5
 //   yaw_to_heading               boolean, default true
@@ -180,7 +185,7 @@
 //    "clusters": [{"c": [x,y,z], "n": cells}] (the 20 best of the last replan), "frontiers",
 //    "blacklisted", "blacklist_reasons":
 //    {"goal_infeasible","no_path","exhausted","unresolved","stalled","stuck","returned"},
-//    "no_go_balls",
+//    "no_go_balls", "no_go_cleared", "no_go_sealed",
 //    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry","stalled",
 //    "after_resolved"}, "kept_targets" (keep_target), "resolved_flight_s" (time spent with a
 //    path to a target that was no longer a frontier),
@@ -189,7 +194,7 @@
 //      what = the replan's reason with
 //      the target taken (n: its cluster's size; "<reason>:kept" when keep_target kept the
 //      target's cluster; "<reason>:none" when no target was taken,
-//      at the vehicle's position), "give_up:<why>" with the target given up, or "resolved"
+//      at the vehicle's position; "<reason>:sealed" when no_go_sealed_cells cleared the balls), "give_up:<why>" with the target given up, or "resolved"
 //      at the first scan after which the target being flown to is no longer a frontier;
 //      cpu_ms, cluster_ms (the part spent clustering frontiers) and expansions (A* node
 //      expansions) are the replan's, 0 on the other rows,
@@ -278,6 +283,7 @@ class FrontierExplorer {
     double no_go_radius_m = 0.5;
     double no_go_length_m = 2.0;
     int no_go_clears = 2;
+    int no_go_sealed_cells = 0;
     int done_after_failures = 3;
     int min_scans_before_done = 5;
     bool yaw_to_heading = true;

@@ -175,6 +175,11 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
         integer("no_go_clears", &P::no_go_clears, "",
                 "times the no-go balls and the targets given up are cleared instead of done",
                 Range{0, 1000, false, false}),
+        integer("no_go_sealed_cells", &P::no_go_sealed_cells, "",
+                "a search from the vehicle that expands all it can reach, fewer cells than "
+                "this, and no target while no-go balls are in it: clear them instead of "
+                "giving the targets up (0 = off)",
+                Range{0, 1e9, false, false}),
         integer("done_after_failures", &P::done_after_failures, "",
                 "replans without a reachable cluster before done", Range{1, 1000, false, false}),
         integer("min_scans_before_done", &P::min_scans_before_done, "",
@@ -251,6 +256,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.no_go_radius_m = p.no_go_radius_m;
   e.no_go_length_m = p.no_go_length_m;
   e.no_go_clears = p.no_go_clears;
+  e.no_go_sealed_cells = p.no_go_sealed_cells;
   e.done_after_failures = p.done_after_failures;
   e.min_scans_before_done = p.min_scans_before_done;
   e.yaw_to_heading = p.yaw_to_heading;
