@@ -265,10 +265,11 @@ RingRun ring_with_held_band(double stuck_s, double t_max, int clears, int sealed
   o.sealed = j["no_go_sealed"].get<int>();
   std::printf("%s\n", j["blacklist_reasons"].dump().c_str());
   std::printf("%s\n", j["replan_reasons"].dump().c_str());
-  std::printf("ring, stuck_s %.0f, no_go_clears %d: coverage %.4f, done at %.1f s, stuck %d, "
-              "no-go balls %d, cleared %d, sealed %d, paths checked %zu\n",
-              stuck_s, clears, o.coverage, o.t_done, o.stuck, o.no_go_balls, o.cleared, o.sealed,
-              o.paths_checked);
+  std::printf(
+      "ring, stuck_s %.0f, no_go_clears %d: coverage %.4f, done at %.1f s, stuck %d, "
+      "no-go balls %d, cleared %d, sealed %d, paths checked %zu\n",
+      stuck_s, clears, o.coverage, o.t_done, o.stuck, o.no_go_balls, o.cleared, o.sealed,
+      o.paths_checked);
   return o;
 }
 
@@ -350,10 +351,11 @@ Outcome spur_held(int sealed_cells) {
   const auto& why = o.diagnostics["blacklist_reasons"];
   if (p.replan_log)
     for (const auto& r : o.diagnostics["replan_log"]) std::printf("%s\n", r.dump().c_str());
-  std::printf("spur held for 30 s, no_go_sealed_cells %d: coverage %.4f, done at %.1f s, "
-              "stuck %d, no path %d, sealed %d\n",
-              sealed_cells, o.coverage, o.t_done, why["stuck"].get<int>(),
-              why["no_path"].get<int>(), o.diagnostics["no_go_sealed"].get<int>());
+  std::printf(
+      "spur held for 30 s, no_go_sealed_cells %d: coverage %.4f, done at %.1f s, "
+      "stuck %d, no path %d, sealed %d\n",
+      sealed_cells, o.coverage, o.t_done, why["stuck"].get<int>(), why["no_path"].get<int>(),
+      o.diagnostics["no_go_sealed"].get<int>());
   return o;
 }
 

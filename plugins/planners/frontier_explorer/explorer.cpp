@@ -431,8 +431,12 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   }
   const double dt = thread_cpu_s() - c0;
   if (p_.replan_log)
-    log_.push_back({t, ok ? (kept ? ":kept" : "") : sealed ? ":sealed" : ":none", ok ? target_ : pos,
-                    ok ? target_size_ : 0, 1e3 * dt, 1e3 * cluster_s, astar_expansions_ - e0});
+    log_.push_back({t,
+                    ok       ? (kept ? ":kept" : "")
+                    : sealed ? ":sealed"
+                             : ":none",
+                    ok ? target_ : pos, ok ? target_size_ : 0, 1e3 * dt, 1e3 * cluster_s,
+                    astar_expansions_ - e0});
   plan_cpu_s_ += dt;
   plan_cpu_max_s_ = std::max(plan_cpu_max_s_, dt);
   return ok;

@@ -194,10 +194,10 @@
 //      what = the replan's reason with
 //      the target taken (n: its cluster's size; "<reason>:kept" when keep_target kept the
 //      target's cluster; "<reason>:none" when no target was taken,
-//      at the vehicle's position; "<reason>:sealed" when no_go_sealed_cells cleared the balls), "give_up:<why>" with the target given up, or "resolved"
-//      at the first scan after which the target being flown to is no longer a frontier;
-//      cpu_ms, cluster_ms (the part spent clustering frontiers) and expansions (A* node
-//      expansions) are the replan's, 0 on the other rows,
+//      at the vehicle's position; "<reason>:sealed" when no_go_sealed_cells cleared the balls),
+//      "give_up:<why>" with the target given up, or "resolved" at the first scan after which the
+//      target being flown to is no longer a frontier; cpu_ms, cluster_ms (the part spent clustering
+//      frontiers) and expansions (A* node expansions) are the replan's, 0 on the other rows,
 //    "map": {"resolution_m","nodes","memory_bytes"},
 //    "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","frontier_cpu_s",
 //                "ms_per_scan","max_ms_per_scan"},      <- cpu_s is the engine's cpu_s.mapping
