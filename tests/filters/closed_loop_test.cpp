@@ -737,6 +737,102 @@ TEST(ClosedLoop, GeofenceLookaheadHoldsAHoverInANarrowPassageOffBothWalls) {
   EXPECT_LT(b0.late_swing, 0.02);
 }
 
+// sound_min_speed_mps: a straight passage whose walls (x = -w and x = +w, points every 0.1 m)
+// leave the hovering vehicle h_T = 0.054-0.059 m in the middle, 4-9 mm above the sound law's
+// 0.05 m reserve: quadrotor16 with the cave's vehicle params, commanded at 3 m/s along it
+// (+y) for 8 s, no force, prediction = plant. Returns the distance flown along the passage,
+// the least h_T, the least clearance to the walls and the ticks at the floor.
+struct AlongStats {
+  double progress = 0;
+  double min_h_T = INFINITY;
+  double min_clearance = INFINITY;
+  long floor_ticks = 0;
+};
+AlongStats along_passage(double min_speed) {
+  constexpr double kW = 0.504;
+  std::vector<double> pts;
+  for (double sx : {-kW, kW})
+    for (int i = 0; i <= 140; ++i)
+      for (int j = 0; j <= 10; ++j) pts.insert(pts.end(), {sx, -2.0 + 0.1 * i, 1.0 + 0.1 * j});
+  const Cloud cloud(std::move(pts));
+  plugins::Quadrotor16Model::Params qp;
+  qp.gain_v_i = 0.3;
+  qp.gain_vz_i = 1.5;
+  qp.integral_unwind = true;
+  QuadOwned q{plugins::Quadrotor16Model(qp)};
+  StopHoverOwned bk;
+  filters::BackupParams p;
+  p.mode = "sound";
+  p.sound_lambda_start = "reserve";
+  p.sound_tolerance_m = 0.05;
+  p.sound_min_speed_mps = min_speed;
+  filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+  Plant plant(vehicle_ref(q), 0.001, 0.01);
+  const double p0[3] = {0, 0, 1.5};
+  q.model().hover_state(p0, 0.0, plant.x().data());
+  const double v_in[4] = {0, 3, 0, 0};
+  const double none[3] = {0, 0, 0};
+  AlongStats st;
+  for (int k = 0; k < 800; ++k) {
+    auto& x = plant.x();
+    cavern_filter_input in{k * 0.01, x.data(), static_cast<uint32_t>(x.size()), v_in, cloud.abi()};
+    cavern_filter_output out = fresh_output();
+    f.filter(in, out);
+    st.min_h_T = std::min(st.min_h_T, out.h_T);
+    plant.step(out.v_safe, none);
+    st.min_clearance = std::min(st.min_clearance, kW - std::abs(x[0]) - kRadius);
+  }
+  st.progress = plant.x()[1];
+  st.floor_ticks = f.min_speed_ticks();
+  return st;
+}
+
+// Without the floor the reserve start lets 1-9 % of the command through, however far the
+// passage goes on; with a 1 m/s floor the vehicle flies along it several times as far. The
+// floor changes no acceptance test: h_T >= 0 at every tick and the walls kept beyond the
+// hard margin, with and without it. Head on at a wall (fly(), from 3 m/s), where the floor's
+// candidate costs the certificate, the floor stops the vehicle beyond the hard margin too.
+TEST(ClosedLoop, SoundMinSpeedFliesOnAlongAPassageAtTheReserve) {
+  const AlongStats off = along_passage(0.0), on = along_passage(1.0);
+  std::printf(
+      "passage at the reserve, 8 s at 3 m/s: no floor %.2f m (min h_T %.4f, clearance %.3f); "
+      "1 m/s floor %.2f m (min h_T %.4f, clearance %.3f, %ld ticks at the floor)\n",
+      off.progress, off.min_h_T, off.min_clearance, on.progress, on.min_h_T, on.min_clearance,
+      on.floor_ticks);
+  EXPECT_GT(on.progress, 3.0 * off.progress);
+  EXPECT_GT(on.progress, 5.0);
+  EXPECT_EQ(off.floor_ticks, 0);
+  for (const AlongStats* s : {&off, &on}) {
+    EXPECT_GE(s->min_h_T, 0.0);
+    EXPECT_GT(s->min_clearance, 0.2);
+  }
+  for (double floor : {0.0, 1.0}) {
+    filters::BackupParams p;
+    p.mode = "sound";
+    p.sound_lambda_start = "reserve";
+    p.sound_tolerance_m = 0.05;
+    p.sound_min_speed_mps = floor;
+    const auto st = dash(p, 0.0, 1e9, 0.0, 3.0);
+    std::printf("head on from 3 m/s, floor %.0f m/s: min clearance %.3f m, min h_T %.4f, "
+                "final speed %.3f m/s\n",
+                floor, st.min_clearance, st.min_h_T, st.final_speed);
+    EXPECT_FALSE(st.collided);
+    EXPECT_GT(st.min_clearance, 0.2);
+    EXPECT_GE(st.min_h_T, 0.0);
+    EXPECT_LT(st.final_speed, 0.1);
+  }
+}
+
+TEST(Backup, SoundMinSpeedIsForTheSoundMode) {
+  QuadOwned q;
+  StopHoverOwned bk;
+  filters::BackupParams p;
+  p.sound_min_speed_mps = 1.0;
+  EXPECT_THROW(filters::BackupFilter(p, quad_predictor(q, bk), kUnc, 0.01), ParamError);
+  p.mode = "sound";
+  EXPECT_NO_THROW(filters::BackupFilter(p, quad_predictor(q, bk), kUnc, 0.01));
+}
+
 TEST(ClosedLoop, BaselinesAgainstTheWall) {
   {
     QuadOwned q;

@@ -93,6 +93,11 @@ const ParamTable<BackupParams>& BackupFilter::param_table() {
                "flown_margin_per_m: only the steps flown faster than this count (a hover's "
                "drift and a slow retreat add nothing)",
                between(0.0, 10.0)),
+        number("sound_min_speed_mps", &P::sound_min_speed_mps, "m/s",
+               "sound: when the accepted v_safe is slower than this and the command faster, "
+               "also try the blend at this speed and take it if its trajectory is accepted "
+               "(0 = off)",
+               between(0.0, 10.0)),
     };
     return tt;
   }();
@@ -157,6 +162,8 @@ void BackupFilter::init() {
     throw ParamError("/push_shape: needs push_candidate: true");
   if (p_.push_candidate && !pred_.position_rate_is_velocity())
     throw ParamError("/push_candidate: the vehicle's position rate is not its velocity x[3..5]");
+  if (p_.sound_min_speed_mps > 0 && !sound_)
+    throw ParamError("/sound_min_speed_mps: only for mode \"sound\"");
   if (p_.flown_margin_per_m > 0 && p_.robust)
     throw ParamError("/flown_margin_per_m: only for the nominal prediction (robust: false)");
   if (observe_) {
@@ -529,6 +536,20 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
       }
       lambda = lo;
     }
+    // sound_min_speed_mps (header): a floor on the speed the sound law lets through, for a
+    // trajectory it accepts.
+    if (p_.sound_min_speed_mps > 0) {
+      const double l = min_speed_lambda(lambda, in.v_in, v_b);
+      if (l > lambda) {
+        Evaluation em = candidate(l);
+        if (em.h_T >= tol) {
+          lambda = l;
+          ev = em;
+          std::swap(best_, scratch_);
+          ++min_speed_ticks_;
+        }
+      }
+    }
     // The commitment (header: sound_fallback). An accepted trajectory becomes the committed
     // one; when nothing is accepted, the committed tail, re-checked on this tick's cloud, is
     // followed while it is the better certificate.
@@ -560,6 +581,27 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   out.traj_count = 0;
   if (p_.traj_every > 0 && tick_ % p_.traj_every == 0) write_traj(out);
   ++tick_;
+}
+
+double BackupFilter::min_speed_lambda(double lambda, const double* v_in,
+                                      const double* v_b) const {
+  // The blend w(l) = v_b + l d, d = v_in - v_b, is a line; |w(l)|^2 = min^2 is a quadratic
+  // in l, and where |w(lambda)| < min <= |w(1)| its larger root lies in (lambda, 1].
+  const double m = p_.sound_min_speed_mps;
+  double dd = 0, bd = 0, bb = 0, aa = 0, ww = 0;
+  for (int i = 0; i < 3; ++i) {
+    const double d = v_in[i] - v_b[i];
+    const double w = v_b[i] + lambda * d;
+    dd += d * d;
+    bd += v_b[i] * d;
+    bb += v_b[i] * v_b[i];
+    aa += v_in[i] * v_in[i];
+    ww += w * w;
+  }
+  if (!(ww < m * m) || !(aa > m * m) || !(dd > 0)) return lambda;
+  const double disc = bd * bd - dd * (bb - m * m);
+  if (!(disc >= 0)) return lambda;
+  return std::min(1.0, (-bd + std::sqrt(disc)) / dd);
 }
 
 void BackupFilter::write_traj(cavern_filter_output& out) const {

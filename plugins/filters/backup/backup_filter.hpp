@@ -133,6 +133,8 @@
 //                                        grows by this per metre flown to it (see below;
 //                                        nominal only)
 //  flown_margin_above_mps m/s   0.5      flown_margin_per_m: only steps flown faster count
+//  sound_min_speed_mps    m/s   0        sound: a floor on the speed let through, for an
+//                                        accepted trajectory (see below; 0 = off)
 //  tube                   -     "interval" robust: "interval" (the rigorous open-loop
 //                                        enclosure) | "sampled" (closed-loop corner runs, a
 //                                        heuristic: see below)
@@ -231,6 +233,18 @@
 // 0.65 m from the cloud) the vehicle could not leave it in 115 s (session 39). The committed
 // tail is measured from where the vehicle is on it. A heuristic like the observer, not a
 // bound.
+// sound_min_speed_mps > 0 (session 41, sound only). With the reserve start, lambda -> 0 as
+// the pure backup's h_T -> the reserve, whatever the command: where a passage's middle is
+// about the reserve from the hard margin, the hover's h_T sits there and the blend lets
+// almost nothing through, even along the passage, where flying costs the certificate no
+// more than hovering. In the paper cave the vehicle was held so in passages about 1.1 m wide
+// for 50-200 s of each 28-min run (session 40), the planner's stall and stuck rules giving
+// up target after target behind them. With the floor, when the accepted v_safe is slower
+// than it and v_in faster, the blend whose speed is the floor (the larger root of
+// |lambda v_in + (1 - lambda) v_b| = floor) is also evaluated and taken if its trajectory
+// has h_T >= sound_tolerance_m: a sound decision still (the same acceptance test), but no
+// longer the smooth law near the reserve; towards a wall the floor's candidate is rejected
+// once its stop would end inside the reserve.
 // Diagnostics: h_T (m) of the applied trajectory (paper: the pure backup trajectory; sound:
 // the accepted candidate), lambda, backup_active = (lambda < 0.5), trajectory samples with
 // position boxes (robust) or points.
@@ -275,6 +289,7 @@ struct BackupParams {
   double rate_window_s = 0.1;
   double flown_margin_per_m = 0.0;
   double flown_margin_above_mps = 0.5;
+  double sound_min_speed_mps = 0.0;
 };
 
 // Eq. 23: 1 - exp(-3 h / delta), 0 for h <= 0 (and for NaN).
@@ -320,6 +335,8 @@ class BackupFilter {
   const IntervalFlow& boxes() const { return shown().ivl; }
   // Sound mode: ticks at which the committed tail was followed.
   long tail_ticks() const { return tail_ticks_; }
+  // sound_min_speed_mps: ticks at which the blend at that speed was taken.
+  long min_speed_ticks() const { return min_speed_ticks_; }
   // The nominal trajectory of the last evaluate() call (the one whose h_T it returned).
   const NominalTrajectory& evaluated() const { return scratch_.nom; }
   int flows_last_tick() const { return flows_; }
@@ -374,6 +391,9 @@ class BackupFilter {
   // Sound, committed: h_T of the committed trajectory's tail at time t on this cloud, and its
   // step j; -inf when there is none (no commit, or flown to its end).
   double committed_tail(double t, const cavern_obstacles* obs, size_t* j);
+  // sound_min_speed_mps: the blend weight above lambda at which |v_safe| (x, y, z) reaches
+  // the floor, or lambda itself when v_safe is not slower than it or v_in not faster.
+  double min_speed_lambda(double lambda, const double* v_in, const double* v_b) const;
 
   Params p_;
   Predictor pred_;
@@ -404,6 +424,7 @@ class BackupFilter {
   bool shown_committed_ = false;  // the last decision is committed_ (else best_)
   size_t shown_from_ = 0;
   long tail_ticks_ = 0;
+  long min_speed_ticks_ = 0;
   int flows_ = 0;
   long tick_ = 0;
 };
