@@ -813,9 +813,10 @@ TEST(ClosedLoop, SoundMinSpeedFliesOnAlongAPassageAtTheReserve) {
     p.sound_tolerance_m = 0.05;
     p.sound_min_speed_mps = floor;
     const auto st = dash(p, 0.0, 1e9, 0.0, 3.0);
-    std::printf("head on from 3 m/s, floor %.0f m/s: min clearance %.3f m, min h_T %.4f, "
-                "final speed %.3f m/s\n",
-                floor, st.min_clearance, st.min_h_T, st.final_speed);
+    std::printf(
+        "head on from 3 m/s, floor %.0f m/s: min clearance %.3f m, min h_T %.4f, "
+        "final speed %.3f m/s\n",
+        floor, st.min_clearance, st.min_h_T, st.final_speed);
     EXPECT_FALSE(st.collided);
     EXPECT_GT(st.min_clearance, 0.2);
     EXPECT_GE(st.min_h_T, 0.0);

@@ -583,8 +583,7 @@ void BackupFilter::filter(const cavern_filter_input& in, cavern_filter_output& o
   ++tick_;
 }
 
-double BackupFilter::min_speed_lambda(double lambda, const double* v_in,
-                                      const double* v_b) const {
+double BackupFilter::min_speed_lambda(double lambda, const double* v_in, const double* v_b) const {
   // The blend w(l) = v_b + l d, d = v_in - v_b, is a line; |w(l)|^2 = min^2 is a quadratic
   // in l, and where |w(lambda)| < min <= |w(1)| its larger root lies in (lambda, 1].
   const double m = p_.sound_min_speed_mps;
