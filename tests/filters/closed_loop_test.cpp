@@ -674,14 +674,18 @@ struct PassageStats {
   double min_clearance = INFINITY;
   double late_swing = 0;
 };
-PassageStats hover_in_passage(const filters::Geofence::Params& gp, double force_n) {
-  constexpr double kHalf = 0.7;
-  const Cloud cloud = Cloud::passage_x(kHalf, 0, 1.5, 3.0, 0.1);
+// quadrotor16 with the paper cave's vehicle params (integral gains, integral_unwind).
+plugins::Quadrotor16Model::Params cave_quad_params() {
   plugins::Quadrotor16Model::Params qp;
   qp.gain_v_i = 0.3;
   qp.gain_vz_i = 1.5;
   qp.integral_unwind = true;
-  QuadOwned q{plugins::Quadrotor16Model(qp)};
+  return qp;
+}
+PassageStats hover_in_passage(const filters::Geofence::Params& gp, double force_n) {
+  constexpr double kHalf = 0.7;
+  const Cloud cloud = Cloud::passage_x(kHalf, 0, 1.5, 3.0, 0.1);
+  QuadOwned q{plugins::Quadrotor16Model(cave_quad_params())};
   const filters::Geofence f(gp, kRadius, VehicleRef(vehicle_ref(q)));
   Plant plant(vehicle_ref(q), 0.001, 0.01);
   const double p0[3] = {kHalf - kRadius - 0.2, 0, 1.5};
@@ -742,6 +746,15 @@ TEST(ClosedLoop, GeofenceLookaheadHoldsAHoverInANarrowPassageOffBothWalls) {
 // 0.05 m reserve: quadrotor16 with the cave's vehicle params, commanded at 3 m/s along it
 // (+y) for 8 s, no force, prediction = plant. Returns the distance flown along the passage,
 // the least h_T, the least clearance to the walls and the ticks at the floor.
+// The sound law with the reserve start and the cave's 0.05 m reserve, and that speed floor.
+filters::BackupParams reserve_params(double min_speed) {
+  filters::BackupParams p;
+  p.mode = "sound";
+  p.sound_lambda_start = "reserve";
+  p.sound_tolerance_m = 0.05;
+  p.sound_min_speed_mps = min_speed;
+  return p;
+}
 struct AlongStats {
   double progress = 0;
   double min_h_T = INFINITY;
@@ -755,18 +768,9 @@ AlongStats along_passage(double min_speed) {
     for (int i = 0; i <= 140; ++i)
       for (int j = 0; j <= 10; ++j) pts.insert(pts.end(), {sx, -2.0 + 0.1 * i, 1.0 + 0.1 * j});
   const Cloud cloud(std::move(pts));
-  plugins::Quadrotor16Model::Params qp;
-  qp.gain_v_i = 0.3;
-  qp.gain_vz_i = 1.5;
-  qp.integral_unwind = true;
-  QuadOwned q{plugins::Quadrotor16Model(qp)};
+  QuadOwned q{plugins::Quadrotor16Model(cave_quad_params())};
   StopHoverOwned bk;
-  filters::BackupParams p;
-  p.mode = "sound";
-  p.sound_lambda_start = "reserve";
-  p.sound_tolerance_m = 0.05;
-  p.sound_min_speed_mps = min_speed;
-  filters::BackupFilter f(p, quad_predictor(q, bk), kUnc, 0.01);
+  filters::BackupFilter f(reserve_params(min_speed), quad_predictor(q, bk), kUnc, 0.01);
   Plant plant(vehicle_ref(q), 0.001, 0.01);
   const double p0[3] = {0, 0, 1.5};
   q.model().hover_state(p0, 0.0, plant.x().data());
@@ -807,12 +811,7 @@ TEST(ClosedLoop, SoundMinSpeedFliesOnAlongAPassageAtTheReserve) {
     EXPECT_GT(s->min_clearance, 0.2);
   }
   for (double floor : {0.0, 1.0}) {
-    filters::BackupParams p;
-    p.mode = "sound";
-    p.sound_lambda_start = "reserve";
-    p.sound_tolerance_m = 0.05;
-    p.sound_min_speed_mps = floor;
-    const auto st = dash(p, 0.0, 1e9, 0.0, 3.0);
+    const auto st = dash(reserve_params(floor), 0.0, 1e9, 0.0, 3.0);
     std::printf(
         "head on from 3 m/s, floor %.0f m/s: min clearance %.3f m, min h_T %.4f, "
         "final speed %.3f m/s\n",
