@@ -26,6 +26,7 @@ struct BadCase {
   std::string text;      // file contents
   std::string sets;      // extra CLI arguments
   std::string expected;  // after "<file>: "
+  std::string patch;     // if not empty: a merge patch file's contents, applied with --patch
 };
 
 std::string with(const char* ptr, const Json& v) {
@@ -106,6 +107,11 @@ std::vector<BadCase> cases() {
        "/sensors/obstacles/unknown/cell_m: expected a number of metres in [0.05, 1]"},
       {"set_override", base_scenario().dump(), "--set /duration_s=-5",
        "/duration_s: expected a positive number"},
+      {"patch_param", base_scenario().dump(), "",
+       "/filters/0/params/x: unknown key", R"({"filters": [{"plugin": "passthrough",
+       "params": {"x": 1}}]})"},
+      {"patch_and_set", base_scenario().dump(), "--set /seed=3",
+       "/duration_s: expected a positive number", R"({"duration_s": -1})"},
       {"set_into_scalar", base_scenario().dump(), "--set /duration_s/x=1",
        "/duration_s/x: cannot set a key inside a non-object value"},
   };
@@ -118,12 +124,20 @@ TEST_P(BadScenario, ExitsTwoWithOneLineNamingFileAndPointer) {
   TempDir dir;
   const std::string file = dir / "bad.json";
   write_text(file, c.text);
+  // The pointer is into the document as patched, so the message names what patched it too.
+  std::string args = c.sets, named = file;
+  if (!c.patch.empty()) {
+    write_text(dir / "patch.json", c.patch);
+    args += " --patch '" + (dir / "patch.json") + "'";
+    named += " with --patch " + (dir / "patch.json");
+  }
+  if (!c.sets.empty()) named += c.patch.empty() ? " with --set" : " and --set";
   for (const char* cmd : {"validate", "run"}) {
     SCOPED_TRACE(cmd);
-    CliResult r = run_cavern(std::string(cmd) + " '" + file + "' " + c.sets +
+    CliResult r = run_cavern(std::string(cmd) + " '" + file + "' " + args +
                              (std::string(cmd) == "run" ? " --out '" + (dir / "out") + "'" : ""));
     EXPECT_EQ(r.code, 2) << r.err;
-    const std::string prefix = "cavern: error: " + file + ": " + c.expected;
+    const std::string prefix = "cavern: error: " + named + ": " + c.expected;
     EXPECT_EQ(r.err.rfind(prefix, 0), 0u) << "stderr: " << r.err << "\nexpected prefix: " << prefix;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_FALSE(fs::exists(dir / "out")) << "a failed run must leave nothing behind";

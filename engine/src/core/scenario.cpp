@@ -110,8 +110,10 @@ const ParamTable<OutputConfig>& output_table() {
 
 class Parser {
  public:
-  Parser(const Json& doc, std::string file) : doc_(doc), file_(std::move(file)) {
-    dir_ = fs::absolute(fs::path(file_)).parent_path().string();
+  // `file` locates relative paths; `label` names the input in messages.
+  Parser(const Json& doc, const std::string& file, std::string label)
+      : doc_(doc), file_(std::move(label)) {
+    dir_ = fs::absolute(fs::path(file)).parent_path().string();
   }
 
   [[noreturn]] void fail(const std::string& ptr, const std::string& msg) const {
@@ -424,18 +426,22 @@ Json Scenario::resolved() const {
   return j;
 }
 
-Scenario parse_scenario(const Json& doc, const std::string& file) {
-  return Parser(doc, file).parse();
+Scenario parse_scenario(const Json& doc, const std::string& file, const std::string& label) {
+  return Parser(doc, file, label.empty() ? file : label).parse();
 }
 
 Scenario load_scenario(const std::string& path, const ScenarioOverrides& o) {
   Json doc = read_json_file(path);
   if (!doc.is_object()) throw InputError(located(path, "/", "expected a scenario object"));
+  // A pointer in a message is into the patched document, so name what patched it as well.
+  std::string label = path;
+  if (!o.patch_file.empty()) label += " with --patch " + o.patch_file;
+  if (!o.sets.empty()) label += std::string(o.patch_file.empty() ? " with" : " and") + " --set";
   if (!o.patch_file.empty()) merge_patch(doc, read_json_file(o.patch_file));
-  for (const auto& s : o.sets) set_pointer(doc, s, path);
+  for (const auto& s : o.sets) set_pointer(doc, s, label);
   if (o.seed) doc["seed"] = *o.seed;
   if (!o.variant.empty()) doc["variant"] = o.variant;
-  return parse_scenario(doc, path);
+  return parse_scenario(doc, path, label);
 }
 
 }  // namespace cavern

@@ -66,7 +66,7 @@ struct OutputConfig {
 };
 
 struct Scenario {
-  std::string file;  // as given (used in messages)
+  std::string file;  // as given, with any --patch and --set named (used in messages)
   std::string dir;   // folder of the file: relative paths resolve against it
   std::string name;
   std::string description;
@@ -114,7 +114,8 @@ struct ScenarioOverrides {
 };
 Scenario load_scenario(const std::string& path, const ScenarioOverrides& o = {});
 // The same from an already-parsed document (campaign variants are merge patches on it).
-Scenario parse_scenario(const Json& doc, const std::string& file);
+// Messages name `label` (by default `file`); relative paths resolve against `file`'s folder.
+Scenario parse_scenario(const Json& doc, const std::string& file, const std::string& label = "");
 
 }  // namespace cavern
 
