@@ -741,11 +741,6 @@ TEST(ClosedLoop, GeofenceLookaheadHoldsAHoverInANarrowPassageOffBothWalls) {
   EXPECT_LT(b0.late_swing, 0.02);
 }
 
-// sound_min_speed_mps: a straight passage whose walls (x = -w and x = +w, points every 0.1 m)
-// leave the hovering vehicle h_T = 0.054-0.059 m in the middle, 4-9 mm above the sound law's
-// 0.05 m reserve: quadrotor16 with the cave's vehicle params, commanded at 3 m/s along it
-// (+y) for 8 s, no force, prediction = plant. Returns the distance flown along the passage,
-// the least h_T, the least clearance to the walls and the ticks at the floor.
 // The sound law with the reserve start and the cave's 0.05 m reserve, and that speed floor.
 filters::BackupParams reserve_params(double min_speed) {
   filters::BackupParams p;
@@ -755,6 +750,12 @@ filters::BackupParams reserve_params(double min_speed) {
   p.sound_min_speed_mps = min_speed;
   return p;
 }
+
+// sound_min_speed_mps: a straight passage whose walls (x = -w and x = +w, points every 0.1 m)
+// leave the hovering vehicle h_T = 0.054-0.059 m in the middle, 4-9 mm above the sound law's
+// 0.05 m reserve: quadrotor16 with the cave's vehicle params, commanded at 3 m/s along it
+// (+y) for 8 s, no force, prediction = plant. Returns the distance flown along the passage,
+// the least h_T, the least clearance to the walls and the ticks at the floor.
 struct AlongStats {
   double progress = 0;
   double min_h_T = INFINITY;

@@ -435,9 +435,11 @@ Scenario load_scenario(const std::string& path, const ScenarioOverrides& o) {
   if (!doc.is_object()) throw InputError(located(path, "/", "expected a scenario object"));
   // A pointer in a message is into the patched document, so name what patched it as well.
   std::string label = path;
-  if (!o.patch_file.empty()) label += " with --patch " + o.patch_file;
+  if (!o.patch_file.empty()) {
+    merge_patch(doc, read_json_file(o.patch_file));
+    label += " with --patch " + o.patch_file;
+  }
   if (!o.sets.empty()) label += std::string(o.patch_file.empty() ? " with" : " and") + " --set";
-  if (!o.patch_file.empty()) merge_patch(doc, read_json_file(o.patch_file));
   for (const auto& s : o.sets) set_pointer(doc, s, label);
   if (o.seed) doc["seed"] = *o.seed;
   if (!o.variant.empty()) doc["variant"] = o.variant;
