@@ -695,15 +695,18 @@ struct ExhaustedReplans {
   size_t max_expansions = 0;  // the most A* expansions in one replan
   int exhausted = 0;          // targets given up as exhausted
   int taken = 0;              // replans that took a target
-  double coverage = 0;
+  int flown = 0;              // of them, by a route along the flown path (":flown" rows)
+  int flown_routes = 0;       // the diagnostics' count of those
+  double coverage = 0, min_clearance = 0;
 };
 
-ExhaustedReplans exhausted_replans(bool gives_up) {
+ExhaustedReplans exhausted_replans(const std::string& mode) {
   ExplorerParams p;
   p.replan_log = true;
   p.rank_by_path = true;
   p.max_expansions = 2000;
-  p.exhausted_gives_up = gives_up;
+  p.exhausted_gives_up = mode == "give_up";
+  p.exhausted_flown = mode == "flown";
   Explorer ex(p);
   const Outcome o = fly(ex, test::square_ring(), {1.5, 1.5, 1.5}, 60);
   ExhaustedReplans r;
@@ -713,11 +716,15 @@ ExhaustedReplans exhausted_replans(bool gives_up) {
     if (!is_replan_row(what)) continue;
     r.max_expansions = std::max(r.max_expansions, row[8].get<size_t>());
     if (!took_none(what)) ++r.taken;
+    if (what.size() > 6 && what.substr(what.size() - 6) == ":flown") ++r.flown;
   }
   r.coverage = o.coverage;
-  std::printf("%s: at most %zu expansions in a replan, %d exhausted, %d taken, coverage %.3f\n",
-              gives_up ? "give_up" : "directed", r.max_expansions, r.exhausted, r.taken,
-              r.coverage);
+  r.min_clearance = o.min_clearance;
+  r.flown_routes = o.diagnostics["flown_routes"].get<int>();
+  std::printf(
+      "%s: at most %zu expansions in a replan, %d exhausted, %d taken (%d along the flown "
+      "path), coverage %.3f\n",
+      mode.c_str(), r.max_expansions, r.exhausted, r.taken, r.flown, r.coverage);
   return r;
 }
 
@@ -726,12 +733,29 @@ ExhaustedReplans exhausted_replans(bool gives_up) {
 // max_targets_per_replan more (and in this small ring, where directed A* reaches what the
 // uniform search cannot, finds targets with them).
 TEST(ClosedLoop, ExhaustedPathSearchGivesUpItsCandidatesInOneSearch) {
-  const ExhaustedReplans directed = exhausted_replans(false);
-  const ExhaustedReplans gives_up = exhausted_replans(true);
+  const ExhaustedReplans directed = exhausted_replans("directed");
+  const ExhaustedReplans gives_up = exhausted_replans("give_up");
   EXPECT_GT(directed.max_expansions, 2u * 2001) << "the directed fallback never ran";
   EXPECT_LE(gives_up.max_expansions, 2001u);
   EXPECT_GT(gives_up.exhausted, 0);
   EXPECT_GT(gives_up.taken, 0);
+  EXPECT_EQ(gives_up.flown, 0);
+}
+
+// exhausted_search "flown" in the same ring and budget: where the search runs out, the targets
+// are reached along the flown path (the ring's far side is flown back to round the way the
+// vehicle came) and the ring is explored, where giving them up leaves 0.56 of it.
+TEST(ClosedLoop, ExhaustedPathSearchRoutesAlongTheFlownPath) {
+  const ExhaustedReplans gives_up = exhausted_replans("give_up");
+  const ExhaustedReplans flown = exhausted_replans("flown");
+  EXPECT_GT(flown.flown, 0) << "no target was routed along the flown path";
+  EXPECT_EQ(flown.flown_routes, flown.flown);
+  EXPECT_LT(flown.exhausted, gives_up.exhausted);
+  EXPECT_LT(gives_up.coverage, 0.7);
+  EXPECT_GT(flown.coverage, 0.9);
+  // the routes keep A*'s clearance: links that skip a node are checked, so none cuts the
+  // ring's inner corners (before they were, one did, and left the world)
+  EXPECT_GT(flown.min_clearance, 0.2);
 }
 
 TEST(ClosedLoop, SmallFarClustersAreDeferredUntilNothingElseIsLeft) {

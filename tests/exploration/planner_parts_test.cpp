@@ -1078,6 +1078,27 @@ TEST(Tour, FlownDistancesRunAlongTheFlight) {
   // an empty graph gives the straight line
   const auto straight = flown_distances(FlownGraph{}, {0, -0.2, 1}, pts);
   EXPECT_NEAR(straight[0][1], 5.4, 1e-12);
+  // The route back from the U's start to its far end: with the closing links, down the short
+  // side; with every link that is not between nodes consecutive in flight refused, round the U
+  // by the flight's own order.
+  const size_t start = g.nearest({0, 0, 1}), far = g.nearest({0, 5, 1});
+  std::vector<size_t> pred;
+  const auto dd = g.distances_from(start, &pred);
+  const std::vector<size_t> shortcut = FlownGraph::route(pred, far);
+  ASSERT_GE(shortcut.size(), 2u);
+  EXPECT_EQ(shortcut.front(), start);
+  EXPECT_EQ(shortcut.back(), far);
+  EXPECT_NEAR(dd[far], 5.0, 0.6);
+  double along = 0;
+  for (size_t i = 1; i < shortcut.size(); ++i)
+    along += dist(g.node(shortcut[i - 1]), g.node(shortcut[i]));
+  EXPECT_NEAR(along, dd[far], 1e-9) << "the route's length is its distance";
+  const auto refused = g.distances_from(start, &pred, [](size_t, size_t) { return false; });
+  const std::vector<size_t> round = FlownGraph::route(pred, far);
+  EXPECT_GT(refused[far], 20.0) << "round the U";
+  for (size_t i = 1; i < round.size(); ++i)
+    EXPECT_EQ(round[i] > round[i - 1] ? round[i] - round[i - 1] : round[i - 1] - round[i], 1u);
+  EXPECT_TRUE(FlownGraph::route(pred, g.size()).empty());
 }
 
 }  // namespace

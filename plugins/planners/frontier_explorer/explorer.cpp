@@ -226,7 +226,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   const std::unordered_set<uint64_t> no_go = no_go_cells(pos);
   ap.no_go = &no_go;
   AStar astar(*map_, ap);
-  bool ok = false, trapped = false;
+  bool ok = false, trapped = false, routed = false;
   // no_go_sealed_cells: a search from the vehicle that reached no target after expanding all
   // it could, fewer cells than that, with no-go balls in the way: they seal it in (trapped)
   bool sealed = false;
@@ -360,9 +360,51 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
       seals(b.path.expansions, b.complete);
     }
     directed = b.best < 0 && !b.complete && !trapped;
-    // exhausted_gives_up: the search ran out of expansions before reaching any goal
-    const bool exhausted = directed && p_.exhausted_gives_up;
+    // exhausted_gives_up / exhausted_flown: the search ran out of expansions before reaching
+    // any goal
+    const bool exhausted = directed && (p_.exhausted_gives_up || p_.exhausted_flown);
     if (exhausted) directed = false;
+    // exhausted_flown: the goals by their score along the flown path, each by the graph's
+    // route and A* from its end; tried[j] = 1 + the failure of goal j's A* from there
+    std::vector<int> tried(goals.size(), 0);
+    if (exhausted && p_.exhausted_flown && flown_.size() > 1) {
+      const size_t from = flown_.nearest(pos);
+      std::vector<size_t> pred;
+      const std::vector<double> gd = flown_.distances_from(from, &pred, [&](size_t i, size_t j) {
+        return astar.segment_clear(flown_.node(i), flown_.node(j));
+      });
+      std::vector<size_t> at(goals.size());
+      std::vector<std::pair<double, size_t>> order;
+      for (size_t j = 0; j < goals.size(); ++j) {
+        if (b.infeasible[j]) continue;
+        at[j] = flown_.nearest(goals[j]);
+        const double d =
+            dist(pos, flown_.node(from)) + gd[at[j]] + dist(flown_.node(at[j]), goals[j]);
+        if (std::isfinite(d)) order.push_back({p_.distance_weight * d - prizes[j], j});
+      }
+      std::sort(order.begin(), order.end());
+      for (const auto& [score, j] : order) {
+        if (tries++ >= p_.max_targets_per_replan) break;
+        const AStarResult leg = astar.plan(flown_.node(at[j]), goals[j]);
+        ++astar_calls_;
+        astar_expansions_ += leg.expansions;
+        if (!leg.found) {
+          tried[j] = 1 + failure_reason(leg);
+          continue;
+        }
+        AStarResult r = leg;
+        r.path = {pos};
+        for (const size_t n : FlownGraph::route(pred, at[j])) r.path.push_back(flown_.node(n));
+        r.path.insert(r.path.end(), leg.path.begin() + 1, leg.path.end());
+        r.length_m = 0;
+        for (size_t i = 1; i < r.path.size(); ++i) r.length_m += dist(r.path[i - 1], r.path[i]);
+        take(r, cl[ranked[j].second]);
+        if (j >= first) ++deferred_taken_;
+        ++flown_routes_;
+        routed = true;
+        break;
+      }
+    }
     // goals given up: near no traversable cell, unreachable (every reachable cell was
     // searched), or beyond the expansions (exhausted_gives_up)
     if (!trapped)
@@ -372,8 +414,10 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
           give_up(goals[j], kGoalInfeasible);
         else if (b.complete && !reached)
           give_up(goals[j], kNoPath);
-        else if (exhausted)
+        else if (exhausted && !(p_.exhausted_flown && flown_.size() > 1))
           give_up(goals[j], kExhausted);
+        else if (tried[j] > 0)
+          give_up(goals[j], tried[j] - 1);
         else
           continue;
         ++failed;
@@ -432,7 +476,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   const double dt = thread_cpu_s() - c0;
   if (p_.replan_log)
     log_.push_back({t,
-                    ok       ? (kept ? ":kept" : "")
+                    ok       ? (kept ? ":kept" : routed ? ":flown" : "")
                     : sealed ? ":sealed"
                              : ":none",
                     ok ? target_ : pos, ok ? target_size_ : 0, 1e3 * dt, 1e3 * cluster_s,
@@ -524,7 +568,7 @@ Command Explorer::step(double t, const Vec3& pos, double yaw, const cavern_scan*
   Command cmd;
   if (has_path_ && target_resolved_) resolved_flight_s_ += t - now_;
   now_ = t;
-  if (p_.tour_order && p_.tour_flown) flown_.add(pos);
+  if ((p_.tour_order && p_.tour_flown) || p_.exhausted_flown) flown_.add(pos);
   if (scan) {
     const InsertStats st = map_->insert(*scan);
     const double c0 = thread_cpu_s();
@@ -691,6 +735,7 @@ std::string Explorer::diagnostics_json() const {
          {"no_go_sealed", no_go_sealed_},
          {"replans", replans_},
          {"kept_targets", kept_targets_},
+         {"flown_routes", flown_routes_},
          {"resolved_flight_s", resolved_flight_s_},
          {"replan_reasons", reasons},
          {"planning",

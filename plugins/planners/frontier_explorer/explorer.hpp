@@ -110,6 +110,17 @@ struct ExplorerParams {
   // path than the whole region searched. In the paper cave the directed searches never found
   // a target (8 of 8 over two runs) and each such replan cost about 13 s of CPU (README).
   bool exhausted_gives_up = false;
+  // exhausted_flown (session 43, off by default): instead, route to them along the flown path
+  // (FlownGraph, below): the candidates in order of their score with the distance taken
+  // through the graph (|p - n_p| + D(n_p, n_g) + |n_g - g|, n the node nearest), each by the
+  // graph's route to n_g and then A* from n_g to the goal, up to max_targets_per_replan; a
+  // goal whose A* from n_g fails is given up (as that search's failure), the rest are not.
+  // Before the vehicle has flown a node's spacing (no graph yet) they are given up as above.
+  // A link between nodes not consecutive in flight is used only where the straight segment
+  // has A*'s full clearance (AStar::segment_clear), so a route does not cut a corner. In a paper-cave run the search from the vehicle ran out of
+  // expansions with every real frontier 100 m and more away, they were all given up as
+  // exhausted, and the vehicle spent the next 400 s among frontiers at walls (README).
+  bool exhausted_flown = false;
   // tour_order (session 31, off by default): the tour_candidates best-ranked clusters (those
   // not deferred, of at least tour_min_cluster_size cells) are tried in the order of an open tour
   // from the vehicle through their targets, by straight-line length or along the flown path
@@ -284,6 +295,7 @@ class Explorer {
   double planning_cpu_s() const { return plan_cpu_s_; }
   size_t scans() const { return tally_.scans; }
   size_t kept_targets() const { return kept_targets_; }
+  size_t flown_routes() const { return flown_routes_; }
   double resolved_flight_s() const { return resolved_flight_s_; }
   std::string diagnostics_json() const;
 
@@ -315,6 +327,7 @@ class Explorer {
   bool target_resolved_ = false;  // target_ has stopped being a frontier since it was taken
   double resolved_flight_s_ = 0;  // time with a path to a resolved target
   size_t kept_targets_ = 0;       // keep_target: replans that kept the target's cluster
+  size_t flown_routes_ = 0;       // exhausted_flown: targets taken by a route along the flown path
   struct ResolvedSpot {
     Vec3 at;  // where the first target resolved there was
     int n;    // targets resolved within blacklist_radius_m of it
@@ -361,7 +374,7 @@ class Explorer {
   // defer_cluster_size: replans that put some cluster behind the others, and targets taken
   // from the deferred ones (nothing else left)
   size_t deferring_replans_ = 0, deferred_taken_ = 0, tour_changed_first_ = 0;
-  FlownGraph flown_;  // tour_flown
+  FlownGraph flown_;  // tour_flown, exhausted_flown
   // why targets were given up: no traversable cell near it, A* found none, A* ran out of
   // expansions, reached and still a frontier, no progress towards it for stall_s, the
   // vehicle held in place for stuck_s on the way to it, resolved there resolved_returns times

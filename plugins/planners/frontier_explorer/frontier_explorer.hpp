@@ -103,11 +103,13 @@
 //                                ranked behind all others and taken only once no other is
 //                                left (explorer.hpp)
 //   defer_beyond_m        [m]    >= 0, default 20
-//   exhausted_search             "directed" | "give_up", default "directed": target_distance
-//                                "path", when the search runs out of max_expansions before
-//                                reaching any candidate: directed A* towards each in rank
-//                                order (up to max_targets_per_replan), or give them all up
-//                                as exhausted at once (explorer.hpp)
+//   exhausted_search             "directed" | "give_up" | "flown", default "directed":
+//                                target_distance "path", when the search runs out of
+//                                max_expansions before reaching any candidate: directed A*
+//                                towards each in rank order (up to max_targets_per_replan),
+//                                give them all up as exhausted at once, or route to them
+//                                along the flown path and A* from its node nearest the goal
+//                                (explorer.hpp)
 //   target_order                 "score" | "tour", default "score": clusters are tried in
 //                                score order, or the tour_candidates best-ranked (those not
 //                                deferred) in the order of an open tour from the vehicle
@@ -187,13 +189,15 @@
 //    {"goal_infeasible","no_path","exhausted","unresolved","stalled","stuck","returned"},
 //    "no_go_balls", "no_go_cleared", "no_go_sealed",
 //    "replans", "replan_reasons": {"initial","near_end","stale","blocked","retry","stalled",
-//    "after_resolved"}, "kept_targets" (keep_target), "resolved_flight_s" (time spent with a
-//    path to a target that was no longer a frontier),
+//    "after_resolved"}, "kept_targets" (keep_target), "flown_routes" (exhausted_search
+//    "flown": targets taken by a route along the flown path), "resolved_flight_s" (time spent
+//    with a path to a target that was no longer a frontier),
 //    "dead_frontier_cells" (unresolved_gives_up "cluster"),
 //    "replan_log" (replan_log): [[t, what, x, y, z, n, cpu_ms, cluster_ms, expansions]...],
 //      what = the replan's reason with
 //      the target taken (n: its cluster's size; "<reason>:kept" when keep_target kept the
-//      target's cluster; "<reason>:none" when no target was taken,
+//      target's cluster; "<reason>:flown" when exhausted_search "flown" routed to it along
+//      the flown path; "<reason>:none" when no target was taken,
 //      at the vehicle's position; "<reason>:sealed" when no_go_sealed_cells cleared the balls),
 //      "give_up:<why>" with the target given up, or "resolved" at the first scan after which the
 //      target being flown to is no longer a frontier; cpu_ms, cluster_ms (the part spent clustering

@@ -97,8 +97,9 @@ const ParamTable<FrontierExplorer::Params>& FrontierExplorer::param_table() {
         string("exhausted_search", &P::exhausted_search,
                "target_distance path, when the search runs out of max_expansions before "
                "reaching any candidate: directed (A* towards each in rank order, up to "
-               "max_targets_per_replan) or give_up (give them all up as exhausted)",
-               {"directed", "give_up"}),
+               "max_targets_per_replan), give_up (give them all up as exhausted) or flown "
+               "(route to them along the flown path, then A* from its node nearest the goal)",
+               {"directed", "give_up", "flown"}),
         string("target_order", &P::target_order,
                "score: clusters tried in score order; tour: the tour_candidates best-ranked in "
                "the order of an open tour from the vehicle through their targets (lengths: "
@@ -232,6 +233,7 @@ explore::ExplorerParams FrontierExplorer::to_explorer(const Params& p, double co
   e.defer_cluster_size = p.defer_cluster_size;
   e.defer_beyond_m = p.defer_beyond_m;
   e.exhausted_gives_up = p.exhausted_search == "give_up";
+  e.exhausted_flown = p.exhausted_search == "flown";
   e.tour_order = p.target_order == "tour";
   e.tour_candidates = p.tour_candidates;
   e.tour_min_cluster_size = p.tour_min_cluster_size;

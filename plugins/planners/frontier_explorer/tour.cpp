@@ -163,23 +163,40 @@ size_t FlownGraph::nearest(const Vec3& p) const {
   return best;
 }
 
-std::vector<double> FlownGraph::distances_from(size_t from) const {
+std::vector<double> FlownGraph::distances_from(
+    size_t from, std::vector<size_t>* pred,
+    const std::function<bool(size_t, size_t)>& usable) const {
   std::vector<double> d(nodes_.size(), std::numeric_limits<double>::infinity());
+  if (pred) pred->assign(nodes_.size(), nodes_.size());
   using QE = std::pair<double, size_t>;
   std::priority_queue<QE, std::vector<QE>, std::greater<QE>> open;
   d[from] = 0;
+  if (pred) (*pred)[from] = from;
   open.push({0.0, from});
   while (!open.empty()) {
     const auto [g, i] = open.top();
     open.pop();
     if (g > d[i]) continue;
-    for (const auto& [j, l] : links_[i])
-      if (g + l < d[j]) {
-        d[j] = g + l;
-        open.push({d[j], j});
-      }
+    for (const auto& [j, l] : links_[i]) {
+      if (!(g + l < d[j])) continue;
+      if (usable && j + 1 != i && i + 1 != j && !usable(i, j)) continue;
+      d[j] = g + l;
+      if (pred) (*pred)[j] = i;
+      open.push({d[j], j});
+    }
   }
   return d;
+}
+
+std::vector<size_t> FlownGraph::route(const std::vector<size_t>& pred, size_t to) {
+  std::vector<size_t> r;
+  if (to >= pred.size() || pred[to] >= pred.size()) return r;
+  for (size_t i = to;; i = pred[i]) {
+    r.push_back(i);
+    if (pred[i] == i) break;
+  }
+  std::reverse(r.begin(), r.end());
+  return r;
 }
 
 std::vector<std::vector<double>> flown_distances(const FlownGraph& g, const Vec3& start,

@@ -14,6 +14,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -40,8 +41,15 @@ class FlownGraph {
   void add(const Vec3& p);  // with every position; a node once spacing_m from the last one
   size_t size() const { return nodes_.size(); }
   const Vec3& node(size_t i) const { return nodes_[i]; }
-  size_t nearest(const Vec3& p) const;                    // size() > 0; ties: lower index
-  std::vector<double> distances_from(size_t from) const;  // Dijkstra over the links
+  size_t nearest(const Vec3& p) const;  // size() > 0; ties: lower index
+  // Dijkstra over the links. With pred, pred[i] is the node before i on its shortest route
+  // (pred[from] = from; size() where unreached); with usable, a link (i, j) between nodes not
+  // consecutive in flight is followed only where usable(i, j) holds.
+  std::vector<double> distances_from(
+      size_t from, std::vector<size_t>* pred = nullptr,
+      const std::function<bool(size_t, size_t)>& usable = {}) const;
+  // The nodes from the search's start to `to`, both included, from distances_from's pred.
+  static std::vector<size_t> route(const std::vector<size_t>& pred, size_t to);
 
  private:
   double spacing_m_, link_m_;
