@@ -476,7 +476,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   const double dt = thread_cpu_s() - c0;
   if (p_.replan_log)
     log_.push_back({t,
-                    ok       ? (kept ? ":kept" : routed ? ":flown" : "")
+                    ok       ? (kept ? ":kept" : (routed ? ":flown" : ""))
                     : sealed ? ":sealed"
                              : ":none",
                     ok ? target_ : pos, ok ? target_size_ : 0, 1e3 * dt, 1e3 * cluster_s,

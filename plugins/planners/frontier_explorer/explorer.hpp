@@ -117,9 +117,10 @@ struct ExplorerParams {
   // goal whose A* from n_g fails is given up (as that search's failure), the rest are not.
   // Before the vehicle has flown a node's spacing (no graph yet) they are given up as above.
   // A link between nodes not consecutive in flight is used only where the straight segment
-  // has A*'s full clearance (AStar::segment_clear), so a route does not cut a corner. In a paper-cave run the search from the vehicle ran out of
-  // expansions with every real frontier 100 m and more away, they were all given up as
-  // exhausted, and the vehicle spent the next 400 s among frontiers at walls (README).
+  // has A*'s full clearance (AStar::segment_clear), so a route does not cut a corner.
+  // In a paper-cave run the search from the vehicle ran out of expansions with every real
+  // frontier 100 m and more away, they were all given up as exhausted, and the vehicle spent
+  // the next 400 s among frontiers at walls (README).
   bool exhausted_flown = false;
   // tour_order (session 31, off by default): the tour_candidates best-ranked clusters (those
   // not deferred, of at least tour_min_cluster_size cells) are tried in the order of an open tour

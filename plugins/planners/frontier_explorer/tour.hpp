@@ -45,9 +45,8 @@ class FlownGraph {
   // Dijkstra over the links. With pred, pred[i] is the node before i on its shortest route
   // (pred[from] = from; size() where unreached); with usable, a link (i, j) between nodes not
   // consecutive in flight is followed only where usable(i, j) holds.
-  std::vector<double> distances_from(
-      size_t from, std::vector<size_t>* pred = nullptr,
-      const std::function<bool(size_t, size_t)>& usable = {}) const;
+  std::vector<double> distances_from(size_t from, std::vector<size_t>* pred = nullptr,
+                                     const std::function<bool(size_t, size_t)>& usable = {}) const;
   // The nodes from the search's start to `to`, both included, from distances_from's pred.
   static std::vector<size_t> route(const std::vector<size_t>& pred, size_t to);
 
