@@ -700,8 +700,11 @@ struct ExhaustedReplans {
   double coverage = 0, min_clearance = 0;
 };
 
-ExhaustedReplans exhausted_replans(const std::string& mode) {
+void use_cave_settings(ExplorerParams& p);
+
+ExhaustedReplans exhausted_replans(const std::string& mode, bool cave_settings = false) {
   ExplorerParams p;
+  if (cave_settings) use_cave_settings(p);
   p.replan_log = true;
   p.rank_by_path = true;
   p.max_expansions = 2000;
@@ -722,9 +725,10 @@ ExhaustedReplans exhausted_replans(const std::string& mode) {
   r.min_clearance = o.min_clearance;
   r.flown_routes = o.diagnostics["flown_routes"].get<int>();
   std::printf(
-      "%s: at most %zu expansions in a replan, %d exhausted, %d taken (%d along the flown "
+      "%s%s: at most %zu expansions in a replan, %d exhausted, %d taken (%d along the flown "
       "path), coverage %.3f\n",
-      mode.c_str(), r.max_expansions, r.exhausted, r.taken, r.flown, r.coverage);
+      mode.c_str(), cave_settings ? " (cave settings)" : "", r.max_expansions, r.exhausted, r.taken,
+      r.flown, r.coverage);
   return r;
 }
 
@@ -756,6 +760,14 @@ TEST(ClosedLoop, ExhaustedPathSearchRoutesAlongTheFlownPath) {
   // the routes keep A*'s clearance: links that skip a node are checked, so none cuts the
   // ring's inner corners (before they were, one did, and left the world)
   EXPECT_GT(flown.min_clearance, 0.2);
+  // With the paper cave's settings (keep_target among them: a target taken by a route is not
+  // tried first by A* from the vehicle, which would run out and give it up)
+  const ExhaustedReplans cave_gives_up = exhausted_replans("give_up", true);
+  const ExhaustedReplans cave_flown = exhausted_replans("flown", true);
+  EXPECT_GT(cave_flown.flown, 0);
+  EXPECT_LT(cave_gives_up.coverage, 0.7);
+  EXPECT_GT(cave_flown.coverage, 0.9);
+  EXPECT_GT(cave_flown.min_clearance, 0.2);
 }
 
 TEST(ClosedLoop, SmallFarClustersAreDeferredUntilNothingElseIsLeft) {

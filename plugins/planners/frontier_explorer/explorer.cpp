@@ -253,6 +253,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     target_ = map_->center(c.target);
     if (p_.unresolved_gives_up_cluster) target_members_ = c.members;
     target_resolved_ = false;
+    target_routed_ = false;
     target_size_ = c.size;
     path_t0_ = t;
     ok = true;
@@ -260,8 +261,10 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   const std::vector<Cluster>& cl = clusters_;
   // keep_target: the cluster that holds the target now, tried first; a target A* cannot reach
   // is given up as below (so the ranking leaves it out)
+  // (exhausted_flown: not a target taken by a route along the flown path, which A* from here
+  // would not reach either; one whose A* runs out is not given up, the ranking routes again)
   bool kept = false;
-  if (keep && frontiers_.contains(map_->key(target_)) && !blacklisted(target_)) {
+  if (keep && !target_routed_ && frontiers_.contains(map_->key(target_)) && !blacklisted(target_)) {
     const GridKey tk = map_->key(target_);
     for (const Cluster& c : cl)
       if (std::find(c.members.begin(), c.members.end(), tk) != c.members.end()) {
@@ -274,7 +277,8 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
           take(r, c);
           kept = true;
           ++kept_targets_;
-        } else if (!boxed_in(r) && !seals(r.expansions, searched_all(r))) {
+        } else if (!boxed_in(r) && !seals(r.expansions, searched_all(r)) &&
+                   !(r.exhausted && p_.exhausted_flown)) {
           give_up(goal, failure_reason(r));
         }
         break;
@@ -401,7 +405,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
         take(r, cl[ranked[j].second]);
         if (j >= first) ++deferred_taken_;
         ++flown_routes_;
-        routed = true;
+        routed = target_routed_ = true;
         break;
       }
     }

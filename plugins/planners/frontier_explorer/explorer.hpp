@@ -328,6 +328,7 @@ class Explorer {
   bool target_resolved_ = false;  // target_ has stopped being a frontier since it was taken
   double resolved_flight_s_ = 0;  // time with a path to a resolved target
   size_t kept_targets_ = 0;       // keep_target: replans that kept the target's cluster
+  bool target_routed_ = false;    // exhausted_flown: the target was taken by a flown route
   size_t flown_routes_ = 0;       // exhausted_flown: targets taken by a route along the flown path
   struct ResolvedSpot {
     Vec3 at;  // where the first target resolved there was
