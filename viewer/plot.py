@@ -22,7 +22,10 @@ Run folder (has timeseries.csv; columns are read by header name, unknown columns
                 cluster's size (<30, 30-59, 60-99, 100-199, 200+ cells) and its straight-line
                 distance from the vehicle when taken (near: <= 20 m, far: > 20 m): the time
                 spent and the coverage gained meanwhile; time with no target (after a replan
-                that took none) is its own bar
+                that took none) is its own bar. With coverage_map.csv's t_all column, the
+                time to spent targets is hatched over it (series near_spent_s, far_spent_s):
+                targets with no ground-truth column within 5 m that was not yet wholly known
+                when they were taken (frontiers at walls, or seen from afar meanwhile)
   replans.png   each replan's CPU and the part of it spent clustering frontiers, over time
                 (replan_log rows with their cost columns)
 
@@ -250,7 +253,10 @@ def plot_run(d, out, fmt, plt):
                 isinstance(r, list) and len(r) >= 6 and isinstance(r[1], str) for r in log):
             raise InputError(f"{sp}: /planner/replan_log: expected rows [t, what, x, y, z, n, "
                              f"...]")
-        fig, series = targets_figure(log, ts, name, plt)
+        cm = None
+        if os.path.isfile(cm_path):
+            cm = read_csv(cm_path)
+        fig, series = targets_figure(log, ts, name, plt, cm)
         save(fig, "targets", series)
         rows = [r for r in log if len(r) >= 9 and is_replan_row(r)]
         if rows:
@@ -281,9 +287,11 @@ def is_replan_row(row):
     return not row[1].startswith(("give_up:", "resolved"))
 
 
-def target_flights(log, ts):
+def target_flights(log, ts, spent=None):
     """The flights of a replan log: (size bucket or None for no target, far, seconds,
-    coverage gained), one per target flown to, in order."""
+    coverage gained, spent), one per target flown to, in order. spent(t, target) (optional)
+    tells whether the ground truth had nothing left to see near the target when it was taken;
+    without it, spent is None."""
     import bisect
     t, cov = ts["t"], ts.get("coverage")
     pos = [ts.get(c) for c in ("x", "y", "z")]
@@ -307,30 +315,57 @@ def target_flights(log, ts):
             continue
         k = row_at(tr)
         if cur is not None:
-            flights.append((cur[0], cur[1], tr - cur[2], cov_at(k) - cov_at(cur[3])))
+            flights.append((cur[0], cur[1], tr - cur[2], cov_at(k) - cov_at(cur[3]), cur[5]))
         if none:
-            cur = [None, False, tr, k, at]
+            cur = [None, False, tr, k, at, None]
         else:
             here = [p[k] for p in pos] if all(p is not None for p in pos) else at
             size = int(r[5])
             bucket = sum(size >= e for e in SIZE_EDGES)
-            cur = [bucket, math.dist(here, at) > FAR_M, tr, k, at]
+            cur = [bucket, math.dist(here, at) > FAR_M, tr, k, at,
+                   spent(tr, at) if spent else None]
     if cur is not None:
         k = len(t) - 1
-        flights.append((cur[0], cur[1], max(0.0, t[-1] - cur[2]), cov_at(k) - cov_at(cur[3])))
+        flights.append((cur[0], cur[1], max(0.0, t[-1] - cur[2]), cov_at(k) - cov_at(cur[3]),
+                        cur[5]))
     return flights
 
 
-def targets_figure(log, ts, name, plt):
-    flights = target_flights(log, ts)
+SPENT_M = 5.0  # a target is spent when no ground-truth column this close is still unexplored
+
+
+def spent_test(cm):
+    """From coverage_map.csv's columns (with t_all: when every free voxel of the column was
+    known, NaN if never): spent(t, target) is true when no column with free voxels within
+    SPENT_M (horizontally) of the target was still not wholly known at time t. None when the
+    map has no t_all column."""
+    if cm is None or "t_all" not in cm or not cm["x"]:
+        return None
+    import numpy as np
+    x, y = np.array(cm["x"]), np.array(cm["y"])
+    free = np.array(cm["free"]) > 0
+    t_all = np.array(cm["t_all"], dtype=float)
+    t_all = np.where(np.isnan(t_all), np.inf, t_all)
+
+    def spent(t, at):
+        near = free & ((x - at[0]) ** 2 + (y - at[1]) ** 2 < SPENT_M ** 2)
+        return not bool(np.any(t_all[near] > t))
+    return spent
+
+
+def targets_figure(log, ts, name, plt, cm=None):
+    spent = spent_test(cm)
+    flights = target_flights(log, ts, spent)
     nb = len(SIZE_EDGES) + 1
     series = {"size_from": [0] + list(SIZE_EDGES)}
     for side in ("near", "far"):
         series[f"{side}_time_s"] = [0.0] * nb
         series[f"{side}_coverage"] = [0.0] * nb
         series[f"{side}_targets"] = [0] * nb
+        if spent:
+            series[f"{side}_spent_s"] = [0.0] * nb
     series["no_target_s"] = [0.0]
-    for b, far, dt, dc in flights:
+    for b, far, dt, dc, sp in flights:
         if b is None:
             series["no_target_s"][0] += dt
             continue
@@ -338,6 +373,8 @@ def targets_figure(log, ts, name, plt):
         series[f"{side}_time_s"][b] += dt
         series[f"{side}_coverage"][b] += dc
         series[f"{side}_targets"][b] += 1
+        if sp:
+            series[f"{side}_spent_s"][b] += dt
     labels = [f"{a}-{b - 1}" for a, b in zip([0] + list(SIZE_EDGES), SIZE_EDGES)]
     labels[0] = f"<{SIZE_EDGES[0]}"
     labels.append(f"{SIZE_EDGES[-1]}+")
@@ -347,6 +384,11 @@ def targets_figure(log, ts, name, plt):
     for off, side, colour, lab in ((-w / 2, "near", "tab:green", f"near (<= {FAR_M:g} m)"),
                                    (w / 2, "far", "tab:red", f"far (> {FAR_M:g} m)")):
         a1.bar([x + off for x in xs], series[f"{side}_time_s"], w, color=colour, label=lab)
+        if spent:
+            a1.bar([x + off for x in xs], series[f"{side}_spent_s"], w, color="none",
+                   edgecolor="k", hatch="//", lw=0,
+                   label=(f"of which spent (nothing unexplored within {SPENT_M:g} m)"
+                          if side == "near" else None))
         a2.bar([x + off for x in xs], series[f"{side}_coverage"], w, color=colour, label=lab)
         for x, n, v in zip(xs, series[f"{side}_targets"], series[f"{side}_time_s"]):
             if n:

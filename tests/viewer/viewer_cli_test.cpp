@@ -290,7 +290,10 @@ TEST(ViewerCli, ExplorationMapOfAMappedRunHoldsTheColumns) {
 // 5 m/s while coverage grows by 0.01 a second. Flights: a far cluster of 40 (taken at 0 s,
 // 30 m away; kept at 2 s within 3 m, so the same flight) for 4 s; a near cluster of 150
 // (taken at 4 s from x = 20, exactly 20 m away) for 3 s; no target for 2 s; a far cluster of 10
-// for the last second. Give-ups and resolved rows are not flights and have no cost.
+// for the last second. Give-ups and resolved rows are not flights and have no cost. The
+// ground truth's columns: at x = 30 m not wholly known until 10 s, at x = 40 m from 3 s, and
+// one with no free voxel at x = 101 m: the flights to x = 40 m (taken at 4 s) and to x = 100 m
+// (none left near) are spent, the first is not.
 TEST(ViewerCli, TargetsAndReplansOfAReplanLog) {
   TempDir tmp;
   const std::string run = tmp / "run";
@@ -301,6 +304,8 @@ TEST(ViewerCli, TargetsAndReplansOfAReplanLog) {
         std::to_string(k) + "," + std::to_string(5 * k) + ",0,1," + std::to_string(0.01 * k) + "\n";
   write_text(run + "/timeseries.csv", ts);
   write_text(run + "/scenario.json", "{}");
+  write_text(run + "/coverage_map.csv",
+             "x,y,free,known,t_first,t_all\n30,0,3,3,1,10\n40,0,3,3,1,3\n101,0,0,0,nan,nan\n");
   const json log = json::parse(R"([
       [0, "initial", 30, 0, 1, 40, 5, 2, 100],
       [1, "give_up:no_path", 99, 99, 1, 0, 0, 0, 0],
@@ -326,6 +331,8 @@ TEST(ViewerCli, TargetsAndReplansOfAReplanLog) {
   expect_series(s["near_coverage"], {0, 0, 0, 0.03, 0}, "near_coverage");
   expect_series(s["near_targets"], {0, 0, 0, 1, 0}, "near_targets");
   expect_series(s["no_target_s"], {2}, "no_target_s");
+  expect_series(s["far_spent_s"], {1, 0, 0, 0, 0}, "far_spent_s");
+  expect_series(s["near_spent_s"], {0, 0, 0, 3, 0}, "near_spent_s");
   const json& c = d["figures"]["replans"]["series"];
   expect_series(c["t"], {0, 2, 4, 7, 9}, "replan t");
   expect_series(c["cpu_ms"], {5, 1, 1, 3, 2}, "cpu_ms");
