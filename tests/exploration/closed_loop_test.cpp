@@ -619,6 +619,7 @@ TEST(ClosedLoop, FrontiersThatKeepComingBackAreGivenUp) {
 double first_target_x(double gain_weight) {
   ExplorerParams p;
   p.gain_weight = gain_weight;
+  p.replan_log = true;
   Explorer ex(p);
   OctoMapper& m = ex.map();
   for (int x = -4; x < 60; ++x)
@@ -638,6 +639,12 @@ double first_target_x(double gain_weight) {
   const auto j = nlohmann::json::parse(ex.diagnostics_json());
   EXPECT_EQ(ex.replans(), 1u);
   EXPECT_EQ(j["planning"]["gain_evals"].get<size_t>() > 0, gain_weight > 0);
+  // the replan's row logs the taken target's gain: the unknown cells its rays saw, or -1
+  const double logged = j["replan_log"][0][9].get<double>();
+  if (gain_weight > 0)
+    EXPECT_GT(logged, 0);
+  else
+    EXPECT_EQ(logged, -1.0);
   return j["target"][0].get<double>();
 }
 

@@ -240,7 +240,11 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   auto searched_all = [](const AStarResult& r) { return !r.goal_infeasible && !r.exhausted; };
   int tries = 0;
   size_t failed = 0;
+  // gain_weight: the view gain of each cluster that got one this replan (-1: none), for the log
+  std::vector<double> gains(clusters_.size(), -1.0);
   auto take = [&](const AStarResult& r, const Cluster& c) {
+    const auto ci = static_cast<size_t>(&c - clusters_.data());
+    target_gain_ = ci < gains.size() ? gains[ci] : -1.0;
     path_ = r.path;
     std::vector<Vec3> pulled;
     if (p_.shortcut_run_m > 0)
@@ -298,8 +302,8 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
     const size_t n = std::min(ranked.size(), static_cast<size_t>(p_.gain_candidates));
     for (size_t j = 0; j < n; ++j) {
       const size_t i = ranked[j].second;
-      const double g = p_.gain_weight * std::log1p(static_cast<double>(view_gain(
-                                            *map_, map_->center(cl[i].target), p_.gain_range_m)));
+      gains[i] = static_cast<double>(view_gain(*map_, map_->center(cl[i].target), p_.gain_range_m));
+      const double g = p_.gain_weight * std::log1p(gains[i]);
       ++gain_evals_;
       prize[i] += g;
       ranked[j].first -= g;
@@ -484,7 +488,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
                     : sealed ? ":sealed"
                              : ":none",
                     ok ? target_ : pos, ok ? target_size_ : 0, 1e3 * dt, 1e3 * cluster_s,
-                    astar_expansions_ - e0});
+                    astar_expansions_ - e0, ok ? target_gain_ : -1.0});
   plan_cpu_s_ += dt;
   plan_cpu_max_s_ = std::max(plan_cpu_max_s_, dt);
   return ok;
@@ -759,8 +763,8 @@ std::string Explorer::diagnostics_json() const {
   if (p_.replan_log) {
     json log = json::array();
     for (const LogEntry& l : log_)
-      log.push_back(
-          {l.t, l.what, l.at[0], l.at[1], l.at[2], l.n, l.cpu_ms, l.cluster_ms, l.expansions});
+      log.push_back({l.t, l.what, l.at[0], l.at[1], l.at[2], l.n, l.cpu_ms, l.cluster_ms,
+                     l.expansions, l.gain});
     j["replan_log"] = std::move(log);
   }
   speed_limits_.diagnostics(j);

@@ -328,6 +328,7 @@ class Explorer {
   bool target_resolved_ = false;  // target_ has stopped being a frontier since it was taken
   double resolved_flight_s_ = 0;  // time with a path to a resolved target
   size_t kept_targets_ = 0;       // keep_target: replans that kept the target's cluster
+  double target_gain_ = -1;       // the target's view gain when taken (-1: not computed)
   bool target_routed_ = false;    // exhausted_flown: the target was taken by a flown route
   size_t flown_routes_ = 0;       // exhausted_flown: targets taken by a route along the flown path
   struct ResolvedSpot {
@@ -345,6 +346,7 @@ class Explorer {
     // replan rows: the replan's CPU, the part spent clustering frontiers, its A* expansions
     double cpu_ms = 0, cluster_ms = 0;
     size_t expansions = 0;
+    double gain = -1;  // replan rows: the taken target's view gain (gain_weight), -1 if none
   };
   std::vector<LogEntry> log_;
   double now_ = 0;  // the time of the step being run (for the log)

@@ -193,7 +193,8 @@
 //    "flown": targets taken by a route along the flown path), "resolved_flight_s" (time spent
 //    with a path to a target that was no longer a frontier),
 //    "dead_frontier_cells" (unresolved_gives_up "cluster"),
-//    "replan_log" (replan_log): [[t, what, x, y, z, n, cpu_ms, cluster_ms, expansions]...],
+//    "replan_log" (replan_log): [[t, what, x, y, z, n, cpu_ms, cluster_ms, expansions,
+//      gain]...],
 //      what = the replan's reason with
 //      the target taken (n: its cluster's size; "<reason>:kept" when keep_target kept the
 //      target's cluster; "<reason>:flown" when exhausted_search "flown" routed to it along
@@ -202,6 +203,8 @@
 //      "give_up:<why>" with the target given up, or "resolved" at the first scan after which the
 //      target being flown to is no longer a frontier; cpu_ms, cluster_ms (the part spent clustering
 //      frontiers) and expansions (A* node expansions) are the replan's, 0 on the other rows,
+//      gain the taken target's view gain (gain_weight > 0 and among the gain_candidates; -1
+//      otherwise and on the other rows),
 //    "map": {"resolution_m","nodes","memory_bytes"},
 //    "mapping": {"policy","scans","rays_in","rays_traced","cpu_s","frontier_cpu_s",
 //                "ms_per_scan","max_ms_per_scan"},      <- cpu_s is the engine's cpu_s.mapping
