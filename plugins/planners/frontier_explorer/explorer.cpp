@@ -226,7 +226,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   const std::unordered_set<uint64_t> no_go = no_go_cells(pos);
   ap.no_go = &no_go;
   AStar astar(*map_, ap);
-  bool ok = false, trapped = false, routed = false;
+  bool ok = false, trapped = false;
   // no_go_sealed_cells: a search from the vehicle that reached no target after expanding all
   // it could, fewer cells than that, with no-go balls in the way: they seal it in (trapped)
   bool sealed = false;
@@ -404,12 +404,10 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
         r.path = {pos};
         for (const size_t n : FlownGraph::route(pred, at[j])) r.path.push_back(flown_.node(n));
         r.path.insert(r.path.end(), leg.path.begin() + 1, leg.path.end());
-        r.length_m = 0;
-        for (size_t i = 1; i < r.path.size(); ++i) r.length_m += dist(r.path[i - 1], r.path[i]);
         take(r, cl[ranked[j].second]);
         if (j >= first) ++deferred_taken_;
         ++flown_routes_;
-        routed = target_routed_ = true;
+        target_routed_ = true;
         break;
       }
     }
@@ -484,7 +482,7 @@ bool Explorer::replan(double t, const Vec3& pos, bool keep) {
   const double dt = thread_cpu_s() - c0;
   if (p_.replan_log)
     log_.push_back({t,
-                    ok       ? (kept ? ":kept" : (routed ? ":flown" : ""))
+                    ok       ? (kept ? ":kept" : (target_routed_ ? ":flown" : ""))
                     : sealed ? ":sealed"
                              : ":none",
                     ok ? target_ : pos, ok ? target_size_ : 0, 1e3 * dt, 1e3 * cluster_s,
